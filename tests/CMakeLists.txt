@@ -1,0 +1,38 @@
+include(GoogleTest)
+
+# Unit tests: pure computation, seconds in all.
+file(GLOB PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*_test.cc)
+add_executable(pipeline_tests ${PIPELINE_TESTS} test_data.cc)
+target_link_libraries(pipeline_tests PRIVATE pickbench_pipeline GTest::gtest_main)
+target_compile_definitions(pipeline_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pickbench_target_options(pipeline_tests)
+gtest_discover_tests(pipeline_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Simulation tests: MuJoCo physics and OSMesa rendering, minutes in all.
+file(GLOB SIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cc)
+add_executable(sim_tests ${SIM_TESTS} test_data.cc)
+target_link_libraries(sim_tests PRIVATE pickbench_sim GTest::gtest_main)
+target_compile_definitions(sim_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pickbench_target_options(sim_tests)
+gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+
+# Command-line tests: run the built pickbench binary.
+file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
+if(TOOLS_TESTS)
+  add_executable(tools_tests ${TOOLS_TESTS} test_data.cc)
+  target_link_libraries(tools_tests PRIVATE pickbench_sim GTest::gtest_main)
+  target_compile_definitions(tools_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
+  add_dependencies(tools_tests pickbench)
+  pickbench_target_options(tools_tests)
+  gtest_discover_tests(tools_tests PROPERTIES LABELS cli DISCOVERY_TIMEOUT 60)
+endif()
+
+# Benchmarks print figures; they are built but not part of the test suite.
+file(GLOB BENCHMARKS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/*.cc)
+if(BENCHMARKS)
+  add_executable(pickbench_benchmarks ${BENCHMARKS} test_data.cc)
+  target_link_libraries(pickbench_benchmarks PRIVATE pickbench_sim benchmark::benchmark)
+  target_compile_definitions(pickbench_benchmarks PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  pickbench_target_options(pickbench_benchmarks)
+endif()
