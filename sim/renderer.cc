@@ -1,0 +1,174 @@
+#include "sim/renderer.h"
+
+#include <GL/osmesa.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <limits>
+
+#include "pipeline/check.h"
+#include "pipeline/pose.h"
+
+namespace pb {
+
+std::vector<RenderLight> VaryLights(const Scenario& sc, std::mt19937_64& rng) {
+  std::vector<RenderLight> out;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const LightConfig& l : sc.lights) {
+    RenderLight r;
+    // Draw all four numbers even when a variation is zero, so streams stay aligned.
+    const double k = u(rng), dx = u(rng), dy = u(rng), dz = u(rng);
+    r.diffuse = std::clamp(l.diffuse * (1 + sc.light_variation.intensity * k), 0.0, 1.0);
+    r.pos = l.pos + sc.light_variation.position * Eigen::Vector3d(dx, dy, dz);
+    out.push_back(r);
+  }
+  return out;
+}
+
+struct Renderer::Impl {
+  OSMesaContext osmesa = nullptr;
+  std::vector<unsigned char> buffer;  // the OSMesa default framebuffer (unused: we render off-screen)
+  int width = 0, height = 0;
+  mjvScene scn;
+  mjvCamera cam;
+  mjvOption opt;
+  mjrContext con;
+  std::vector<unsigned char> rgb_raw, seg_raw;
+  std::vector<float> depth_raw;
+
+  void MakeCurrent() {
+    PB_CHECK(OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height),
+             "OSMesaMakeCurrent failed");
+  }
+};
+
+Renderer::Renderer(const SimScene& scene) : impl_(std::make_unique<Impl>()) {
+  const mjModel* m = scene.model();
+  Impl& s = *impl_;
+  s.width = m->vis.global.offwidth;
+  s.height = m->vis.global.offheight;
+  s.osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  PB_CHECK(s.osmesa != nullptr, "OSMesaCreateContextExt failed (is libosmesa6 installed?)");
+  s.buffer.resize(static_cast<std::size_t>(s.width) * s.height * 4);
+  s.MakeCurrent();
+  mjv_defaultScene(&s.scn);
+  mjv_defaultCamera(&s.cam);
+  mjv_defaultOption(&s.opt);
+  mjr_defaultContext(&s.con);
+  mjv_makeScene(m, &s.scn, 4000);
+  mjr_makeContext(m, &s.con, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, &s.con);
+  PB_CHECK(s.con.currentBuffer == mjFB_OFFSCREEN, "no off-screen buffer");
+  PB_CHECK(s.con.offWidth >= s.width && s.con.offHeight >= s.height,
+           "off-screen buffer " << s.con.offWidth << "x" << s.con.offHeight << " too small");
+  // Visual geoms only: collision geoms live in group 3.
+  for (int g = 0; g < mjNGROUP; ++g) s.opt.geomgroup[g] = g <= 2;
+  const std::size_t n = static_cast<std::size_t>(s.width) * s.height;
+  s.rgb_raw.resize(3 * n);
+  s.seg_raw.resize(3 * n);
+  s.depth_raw.resize(n);
+}
+
+Renderer::~Renderer() {
+  if (!impl_) return;
+  if (impl_->osmesa) {
+    impl_->MakeCurrent();
+    mjr_freeContext(&impl_->con);
+    mjv_freeScene(&impl_->scn);
+    OSMesaDestroyContext(impl_->osmesa);
+  }
+}
+
+RgbdFrame Renderer::Render(const SimState& state, int camera_id,
+                           const std::vector<RenderLight>& lights) {
+  Impl& s = *impl_;
+  const mjModel* m = state.model();
+  // mjv_updateScene only reads the data; MuJoCo's API takes it non-const.
+  mjData* d = const_cast<mjData*>(state.data());
+  PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
+  PB_CHECK(m->vis.global.offwidth == s.width && m->vis.global.offheight == s.height,
+           "renderer was made for another image size");
+  s.MakeCurrent();
+  s.cam.type = mjCAMERA_FIXED;
+  s.cam.fixedcamid = camera_id;
+  const mjrRect vp{0, 0, s.width, s.height};
+
+  mjv_updateScene(m, d, &s.opt, nullptr, &s.cam, mjCAT_ALL, &s.scn);
+  // Apply the varied lights: the headlight (ambient only) comes first when enabled.
+  for (int i = 0, k = 0; i < s.scn.nlight; ++i) {
+    if (s.scn.lights[i].headlight) continue;
+    if (k < static_cast<int>(lights.size())) {
+      for (int c = 0; c < 3; ++c) {
+        s.scn.lights[i].pos[c] = static_cast<float>(lights[k].pos[c]);
+        s.scn.lights[i].diffuse[c] = static_cast<float>(lights[k].diffuse);
+      }
+    }
+    ++k;
+  }
+  s.scn.flags[mjRND_SEGMENT] = 0;
+  s.scn.flags[mjRND_IDCOLOR] = 0;
+  mjr_render(vp, &s.scn, &s.con);
+  mjr_readPixels(s.rgb_raw.data(), s.depth_raw.data(), vp, &s.con);
+
+  // Segmentation pass: each visual geom drawn in the colour of its index in scn.geoms + 1.
+  s.scn.flags[mjRND_SEGMENT] = 1;
+  s.scn.flags[mjRND_IDCOLOR] = 1;
+  mjr_render(vp, &s.scn, &s.con);
+  mjr_readPixels(s.seg_raw.data(), nullptr, vp, &s.con);
+  s.scn.flags[mjRND_SEGMENT] = 0;
+  s.scn.flags[mjRND_IDCOLOR] = 0;
+
+  RgbdFrame f;
+  f.rgb.create(s.height, s.width, CV_8UC3);
+  f.depth.create(s.height, s.width, CV_32FC1);
+  f.instance_mask.create(s.height, s.width, CV_16UC1);
+  const double extent = m->stat.extent;
+  const double znear = m->vis.map.znear * extent, zfar = m->vis.map.zfar * extent;
+  const auto& geom_instance = state.scene().geom_instance();
+  const float kNaN = std::numeric_limits<float>::quiet_NaN();
+  for (int r = 0; r < s.height; ++r) {
+    // OpenGL rows run bottom-up.
+    const int src_row = s.height - 1 - r;
+    auto* rgb = f.rgb.ptr<cv::Vec3b>(r);
+    auto* dep = f.depth.ptr<float>(r);
+    auto* ins = f.instance_mask.ptr<std::uint16_t>(r);
+    for (int c = 0; c < s.width; ++c) {
+      const std::size_t i = static_cast<std::size_t>(src_row) * s.width + c;
+      rgb[c] = cv::Vec3b(s.rgb_raw[3 * i], s.rgb_raw[3 * i + 1], s.rgb_raw[3 * i + 2]);
+      const double db = s.depth_raw[i];
+      // Metric depth from the depth buffer: z = znear / (1 - d (1 - znear / zfar)).
+      dep[c] = db >= 1.0 ? kNaN : static_cast<float>(znear / (1.0 - db * (1.0 - znear / zfar)));
+      const int id = s.seg_raw[3 * i] + 256 * s.seg_raw[3 * i + 1] + 65536 * s.seg_raw[3 * i + 2];
+      std::uint16_t inst = 0;
+      if (id > 0 && id - 1 < s.scn.ngeom) {
+        const mjvGeom& g = s.scn.geoms[id - 1];
+        if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < m->ngeom)
+          inst = static_cast<std::uint16_t>(geom_instance[g.objid]);
+      }
+      ins[c] = inst;
+    }
+  }
+
+  f.intrinsics.width = s.width;
+  f.intrinsics.height = s.height;
+  const double fovy = m->cam_fovy[camera_id] * M_PI / 180.0;
+  f.intrinsics.fy = s.height / 2.0 / std::tan(fovy / 2);
+  f.intrinsics.fx = f.intrinsics.fy;  // MuJoCo cameras have square pixels
+  f.intrinsics.cx = (s.width - 1) / 2.0;
+  f.intrinsics.cy = (s.height - 1) / 2.0;
+  const mjtNum* p = d->cam_xpos + 3 * camera_id;
+  const mjtNum* R = d->cam_xmat + 9 * camera_id;
+  Eigen::Matrix3d R_WM;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) R_WM(a, b) = R[3 * a + b];
+  // MuJoCo's camera looks along -z with y up; the optical frame is rotated by diag(1,-1,-1).
+  const Eigen::Isometry3d X_WC =
+      MakeIsometry(Eigen::Vector3d(p[0], p[1], p[2]), R_WM * Eigen::Vector3d(1, -1, -1).asDiagonal());
+  f.X_BC = state.scene().X_WB().inverse() * X_WC;
+  const char* name = mj_id2name(m, mjOBJ_CAMERA, camera_id);
+  f.camera_name = name ? name : "camera" + std::to_string(camera_id);
+  f.stamp = d->time;
+  return f;
+}
+
+}  // namespace pb

@@ -1,0 +1,44 @@
+// Off-screen RGB-D rendering of a SimState through OSMesa: colour, metric depth (converted
+// exactly from the non-linear depth buffer), the per-pixel object-instance mask, the
+// intrinsics and the camera pose in the robot base frame. No window or display is needed.
+//
+// One Renderer owns one OSMesa context and one mjrContext; use one per worker thread. The
+// context is made current on the calling thread at every Render call.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "pipeline/rgbd_frame.h"
+#include "sim/sim_state.h"
+
+namespace pb {
+
+// Lights as rendered: the scenario's lights after seeded variation.
+struct RenderLight {
+  Eigen::Vector3d pos;
+  double diffuse = 0.6;
+};
+
+// The scenario's lights varied by LightVariationConfig with draws from `rng`.
+std::vector<RenderLight> VaryLights(const Scenario& scenario, std::mt19937_64& rng);
+
+class Renderer {
+ public:
+  // Creates the OSMesa and MuJoCo rendering contexts for scenes of this model's size.
+  explicit Renderer(const SimScene& scene);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders camera `camera_id` (a MuJoCo camera id) of the current state: ideal depth (NaN
+  // where nothing was hit within the far plane), instance mask from a segmentation pass.
+  RgbdFrame Render(const SimState& state, int camera_id, const std::vector<RenderLight>& lights);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pb

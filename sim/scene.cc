@@ -1,0 +1,580 @@
+#include "sim/scene.h"
+
+#include <assimp/cimport.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <spdlog/spdlog.h>
+#include <tinyxml2.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "pipeline/check.h"
+#include "pipeline/pose.h"
+#include "pipeline/ur10_kinematics.h"
+
+namespace pb {
+
+namespace {
+
+// Collision bits (see the comment at the top of models/ur10.xml): the arm and gripper
+// (contype 1) touch the environment and the objects; the environment (rack, floor,
+// pedestal, contype 2) touches the robot and the objects; objects (contype 4) touch all.
+constexpr int kEnvContype = 2, kEnvConaffinity = 1 | 4;
+constexpr int kObjContype = 4, kObjConaffinity = 1 | 2 | 4 | 8;
+// The target bin's floor is also an (infinite, hidden) plane that only objects touch:
+// MuJoCo 2.2.2 makes one contact for a cylinder lying on a box, which lets it rock for
+// ever, but several for a cylinder on a plane.
+constexpr int kBinFloorContype = 8, kBinFloorConaffinity = 0;
+constexpr int kRobotContype = 1, kRobotConaffinity = 2 | 4;
+
+// Reference for choosing among the IK branches of the observe pose: shoulder towards the
+// rack (+x of the base), elbow up, wrist pointing forward and down.
+const Ur10Joints kUr10ObserveReference =
+    (Ur10Joints() << M_PI, -2.0, 1.9, -1.5, -M_PI / 2, 0.0).finished();
+
+std::atomic<int> g_warning_count{0};
+
+void MujocoWarning(const char* msg) {
+  ++g_warning_count;
+  spdlog::warn("MuJoCo: {}", msg);
+}
+
+// MuJoCo calls this on fatal errors and expects it not to return.
+void MujocoError(const char* msg) { throw CheckError(std::string("MuJoCo error: ") + msg); }
+
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", std::abs(v) < 1e-15 ? 0.0 : v);
+  return buf;
+}
+std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
+std::string Rgba(const Eigen::Vector3d& c, double a = 1.0) { return Vec(c) + " " + Num(a); }
+std::string Quat(const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " + Num(q.z());
+}
+
+using tinyxml2::XMLDocument;
+using tinyxml2::XMLElement;
+using tinyxml2::XMLNode;
+
+XMLElement* Add(XMLNode* parent, const char* name,
+                std::initializer_list<std::pair<const char*, std::string>> attrs = {}) {
+  XMLElement* e = parent->GetDocument()->NewElement(name);
+  for (const auto& [k, v] : attrs) e->SetAttribute(k, v.c_str());
+  parent->InsertEndChild(e);
+  return e;
+}
+
+XMLElement* Section(XMLElement* root, const char* name) {
+  XMLElement* e = root->FirstChildElement(name);
+  return e ? e : Add(root, name);
+}
+
+XMLElement* FindBody(XMLElement* parent, const char* name) {
+  for (XMLElement* b = parent->FirstChildElement("body"); b; b = b->NextSiblingElement("body")) {
+    const char* n = b->Attribute("name");
+    if (n && std::strcmp(n, name) == 0) return b;
+    if (XMLElement* f = FindBody(b, name)) return f;
+  }
+  return nullptr;
+}
+
+// Loads one of the shipped model files (standalone MJCF) for merging.
+std::unique_ptr<XMLDocument> LoadModelFile(const std::filesystem::path& path) {
+  auto doc = std::make_unique<XMLDocument>();
+  if (doc->LoadFile(path.string().c_str()) != tinyxml2::XML_SUCCESS)
+    throw InputError(path.string() + ": cannot read model file: " + doc->ErrorStr());
+  XMLElement* root = doc->RootElement();
+  if (!root || std::strcmp(root->Name(), "mujoco") != 0)
+    throw InputError(path.string() + ": not an MJCF file (root element must be <mujoco>)");
+  if (XMLElement* c = root->FirstChildElement("compiler")) {
+    const char* angle = c->Attribute("angle");
+    if (!angle || std::strcmp(angle, "radian") != 0)
+      throw InputError(path.string() + ": <compiler angle> must be \"radian\" to be merged");
+  }
+  return doc;
+}
+
+// Copies the children of the sections that merge by concatenation into the scene.
+void MergeSections(XMLElement* from_root, XMLElement* to_root) {
+  for (const char* section : {"default", "asset", "tendon", "equality", "actuator", "sensor",
+                              "contact"}) {
+    XMLElement* from = from_root->FirstChildElement(section);
+    if (!from) continue;
+    XMLElement* to = Section(to_root, section);
+    for (XMLElement* c = from->FirstChildElement(); c; c = c->NextSiblingElement())
+      to->InsertEndChild(c->DeepClone(to_root->GetDocument()));
+  }
+}
+
+XMLElement* TopBody(XMLElement* root, const char* name, const std::filesystem::path& file) {
+  XMLElement* wb = root->FirstChildElement("worldbody");
+  XMLElement* b = wb ? FindBody(wb, name) : nullptr;
+  if (!b) throw InputError(file.string() + ": no body named '" + name + "'");
+  return b;
+}
+
+void AppendStlTriangle(std::vector<unsigned char>& out, const Eigen::Vector3f& a,
+                       const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
+  Eigen::Vector3f n = (b - a).cross(c - a);
+  if (n.norm() > 0) n.normalize();
+  float v[12] = {n.x(), n.y(), n.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), c.x(), c.y(), c.z()};
+  const auto* p = reinterpret_cast<const unsigned char*>(v);
+  out.insert(out.end(), p, p + sizeof v);
+  out.push_back(0);
+  out.push_back(0);
+}
+
+struct LoadedMesh {
+  std::vector<unsigned char> stl;
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // AABB size after scaling and centring
+  double radius = 0;                                 // max distance from the AABB centre
+};
+
+// Reads an OBJ/STL/PLY through assimp, scales it, centres its box at the origin and writes
+// binary STL (what MuJoCo 2.2.2 reads) into memory.
+LoadedMesh ImportMesh(const ObjectConfig& o, const std::string& where) {
+  const aiScene* scene = aiImportFile(
+      o.mesh_file.string().c_str(),
+      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
+  if (!scene || !scene->mNumMeshes) {
+    const std::string why = aiGetErrorString();
+    if (scene) aiReleaseImport(scene);
+    throw InputError(where + ": cannot read mesh " + o.mesh_file.string() + ": " +
+                     (why.empty() ? "no triangles" : why));
+  }
+  std::vector<Eigen::Vector3f> tri;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (int k = 0; k < 3; ++k) {
+        const aiVector3D& v = mesh->mVertices[face.mIndices[k]];
+        tri.emplace_back(v.x * o.mesh_scale.x(), v.y * o.mesh_scale.y(), v.z * o.mesh_scale.z());
+      }
+    }
+  }
+  aiReleaseImport(scene);
+  if (tri.size() < 12)
+    throw InputError(where + ": mesh " + o.mesh_file.string() + " has fewer than 4 triangles");
+  Eigen::Vector3f lo = tri[0], hi = tri[0];
+  for (const auto& v : tri) {
+    if (!v.allFinite()) throw InputError(where + ": mesh " + o.mesh_file.string() + " has NaN vertices");
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const Eigen::Vector3f centre = (lo + hi) / 2;
+  LoadedMesh out;
+  out.extent = (hi - lo).cast<double>();
+  if (out.extent.minCoeff() < 1e-4)
+    throw InputError(where + ": mesh " + o.mesh_file.string() + " is flat (extent " +
+                     Vec(out.extent) + " m); check its scale");
+  out.stl.assign(80, 0);
+  const std::uint32_t count = static_cast<std::uint32_t>(tri.size() / 3);
+  const auto* pc = reinterpret_cast<const unsigned char*>(&count);
+  out.stl.insert(out.stl.end(), pc, pc + 4);
+  for (std::size_t i = 0; i < tri.size(); i += 3) {
+    AppendStlTriangle(out.stl, tri[i] - centre, tri[i + 1] - centre, tri[i + 2] - centre);
+    for (int k = 0; k < 3; ++k)
+      out.radius = std::max(out.radius, static_cast<double>((tri[i + k] - centre).norm()));
+  }
+  return out;
+}
+
+// A striped texture as PNG bytes (MuJoCo's builtin textures have no stripes).
+std::vector<unsigned char> StripesPng(const Eigen::Vector3d& c1, const Eigen::Vector3d& c2) {
+  cv::Mat img(64, 64, CV_8UC3);
+  for (int r = 0; r < 64; ++r)
+    for (int c = 0; c < 64; ++c) {
+      const Eigen::Vector3d& col = (c / 8) % 2 ? c2 : c1;
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(col.z() * 255),
+                                          cv::saturate_cast<uchar>(col.y() * 255),
+                                          cv::saturate_cast<uchar>(col.x() * 255));
+    }
+  std::vector<unsigned char> png;
+  cv::imencode(".png", img, png);
+  return png;
+}
+
+Eigen::Isometry3d ToIsometry(const PoseConfig& p) {
+  return MakeIsometry(p.xyz, RotationFromRpy(p.rpy));
+}
+
+// Optical frame (z forward, y down) to MuJoCo camera frame (looks along -z, y up).
+const Eigen::Matrix3d kOpticalToMujocoCam = Eigen::Vector3d(1, -1, -1).asDiagonal();
+
+// Box geom helper for the rack: centre and half sizes in the rack frame.
+void RackBox(XMLElement* body, const std::string& name, const Eigen::Vector3d& centre,
+             const Eigen::Vector3d& half, const RackConfig& rk) {
+  Add(body, "geom",
+      {{"name", name}, {"type", "box"}, {"pos", Vec(centre)}, {"size", Vec(half)},
+       {"material", "rack_wood"}, {"friction", Num(rk.friction) + " 0.005 0.0001"},
+       {"contype", std::to_string(kEnvContype)}, {"conaffinity", std::to_string(kEnvConaffinity)},
+       {"group", "0"}});
+}
+
+}  // namespace
+
+bool BinGeometry::Contains(const Eigen::Vector3d& p_W, double tol) const {
+  const Eigen::Vector3d p = X_WN.inverse() * p_W;
+  return std::abs(p.x()) <= interior.x() / 2 + tol && std::abs(p.y()) <= interior.y() / 2 + tol &&
+         p.z() >= -tol && p.z() <= interior.z() + tol;
+}
+
+void InstallMujocoHandlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_warning = MujocoWarning;
+    mju_user_error = MujocoError;
+  });
+}
+
+int MujocoWarningCount() { return g_warning_count.load(); }
+
+SimScene::~SimScene() {
+  if (model_) mj_deleteModel(model_);
+}
+
+int SimScene::ObjectIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < objects_.size(); ++i)
+    if (objects_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
+  InstallMujocoHandlers();
+  std::shared_ptr<SimScene> scene(new SimScene());
+  scene->scenario_ = sc;
+  const std::filesystem::path models_dir(PICKBENCH_MODELS_DIR);
+
+  XMLDocument doc;
+  XMLElement* root = doc.NewElement("mujoco");
+  root->SetAttribute("model", ("pickbench_" + sc.name).c_str());
+  doc.InsertEndChild(root);
+  Add(root, "compiler", {{"angle", "radian"}, {"autolimits", "true"}});
+  const PhysicsConfig& ph = sc.physics;
+  Add(root, "option",
+      {{"timestep", Num(ph.timestep)}, {"integrator", ph.integrator}, {"cone", ph.cone},
+       {"impratio", Num(ph.impratio)}, {"iterations", std::to_string(ph.iterations)},
+       {"gravity", "0 0 -9.81"}});
+  Add(root, "size", {{"nconmax", "800"}, {"njmax", "2000"}});
+  // A fixed extent makes the depth buffer's near/far planes (znear, zfar * extent) the same
+  // for every scene: 0.02 m to 10 m.
+  Add(root, "statistic", {{"extent", "2"}, {"center", "0.5 0 0.8"}});
+  XMLElement* visual = Add(root, "visual");
+  Add(visual, "global",
+      {{"offwidth", std::to_string(sc.camera.width)}, {"offheight", std::to_string(sc.camera.height)}});
+  // No multisampling: colours of the segmentation pass must not blend across edges.
+  Add(visual, "quality", {{"offsamples", "0"}, {"shadowsize", "2048"}});
+  Add(visual, "map", {{"znear", "0.01"}, {"zfar", "5"}});
+  Add(visual, "headlight",
+      {{"ambient", Vec(Eigen::Vector3d::Constant(sc.light_variation.ambient))},
+       {"diffuse", "0 0 0"}, {"specular", "0 0 0"}});
+
+  XMLElement* asset = Add(root, "asset");
+  Add(asset, "texture",
+      {{"name", "floor_tex"}, {"type", "2d"}, {"builtin", "checker"}, {"rgb1", "0.35 0.36 0.38"},
+       {"rgb2", "0.30 0.31 0.33"}, {"width", "256"}, {"height", "256"}});
+  Add(asset, "material", {{"name", "floor_mat"}, {"texture", "floor_tex"}, {"texrepeat", "8 8"}});
+  Add(asset, "material", {{"name", "rack_wood"}, {"rgba", Rgba(sc.rack.color)}, {"specular", "0.1"}});
+
+  XMLElement* world = Add(root, "worldbody");
+  Add(world, "geom",
+      {{"name", "floor"}, {"type", "plane"}, {"size", "4 4 0.1"}, {"material", "floor_mat"},
+       {"contype", std::to_string(kEnvContype)}, {"conaffinity", std::to_string(kEnvConaffinity)}});
+  for (std::size_t i = 0; i < sc.lights.size(); ++i) {
+    const LightConfig& l = sc.lights[i];
+    Add(world, "light",
+        {{"name", "light" + std::to_string(i)}, {"pos", Vec(l.pos)}, {"dir", Vec(l.dir)},
+         {"diffuse", Vec(Eigen::Vector3d::Constant(l.diffuse))},
+         {"specular", Vec(Eigen::Vector3d::Constant(l.specular))},
+         {"directional", l.directional ? "true" : "false"},
+         {"castshadow", l.castshadow ? "true" : "false"}});
+  }
+
+  // --- the robot: UR10 from models/ur10.xml on its base pose, RG2 on the flange ---
+  scene->X_WB_ = ToIsometry(sc.robot.base);
+  const auto ur10_path = models_dir / "ur10.xml";
+  const auto rg2_path = models_dir / "rg2.xml";
+  auto ur10 = LoadModelFile(ur10_path);
+  auto rg2 = LoadModelFile(rg2_path);
+  MergeSections(ur10->RootElement(), root);
+  MergeSections(rg2->RootElement(), root);
+  if (sc.robot.pedestal) {
+    const double h = scene->X_WB_.translation().z();
+    if (h > 0.02)
+      Add(world, "geom",
+          {{"name", "pedestal"}, {"type", "cylinder"}, {"size", "0.11 " + Num(h / 2 - 0.001)},
+           {"pos", Vec(scene->X_WB_.translation() - Eigen::Vector3d(0, 0, h / 2))},
+           {"rgba", "0.25 0.25 0.27 1"}, {"contype", std::to_string(kEnvContype)},
+           {"conaffinity", std::to_string(kEnvConaffinity)}});
+  }
+  XMLElement* robot_mount = Add(world, "body",
+                                {{"name", "robot_mount"}, {"pos", Vec(scene->X_WB_.translation())},
+                                 {"quat", Quat(scene->X_WB_.linear())}});
+  XMLElement* ur10_base = TopBody(ur10->RootElement(), "ur10_base", ur10_path);
+  XMLElement* ur10_copy = ur10_base->DeepClone(&doc)->ToElement();
+  robot_mount->InsertEndChild(ur10_copy);
+  XMLElement* flange = FindBody(robot_mount, "flange");
+  if (!flange) throw InputError(ur10_path.string() + ": no body named 'flange'");
+  flange->InsertEndChild(TopBody(rg2->RootElement(), "rg2_base", rg2_path)->DeepClone(&doc));
+
+  // Wrist camera: a Kinect-sized housing beside the gripper; the MuJoCo camera looks
+  // along its -z, so the optical frame C (z forward, y down) is rotated by diag(1, -1, -1).
+  scene->X_FC_ = ToIsometry(sc.camera.mount);
+  const double fovy_deg =
+      2.0 * std::atan(sc.camera.height / 2.0 / sc.camera.fy) * 180.0 / M_PI;
+  XMLElement* cam_body = Add(flange, "body",
+                             {{"name", "wrist_camera_body"}, {"pos", Vec(scene->X_FC_.translation())},
+                              {"quat", Quat(scene->X_FC_.linear())}});
+  // Housing behind the optical centre (z < 0 in C) so it never occludes the view.
+  Add(cam_body, "geom",
+      {{"name", "wrist_camera_housing"}, {"type", "box"}, {"size", "0.035 0.02 0.03"},
+       {"pos", "0 0 -0.032"}, {"rgba", "0.08 0.08 0.09 1"}, {"mass", "0.2"},
+       {"contype", std::to_string(kRobotContype)}, {"conaffinity", std::to_string(kRobotConaffinity)}});
+  Add(cam_body, "camera",
+      {{"name", kWristCameraName}, {"pos", "0 0 0"}, {"quat", Quat(kOpticalToMujocoCam)},
+       {"fovy", Num(fovy_deg)}});
+  if (sc.camera.fixed_enabled) {
+    const Eigen::Isometry3d X_WC = ToIsometry(sc.camera.fixed);
+    Add(world, "camera",
+        {{"name", kFixedCameraName}, {"pos", Vec(X_WC.translation())},
+         {"quat", Quat(X_WC.linear() * kOpticalToMujocoCam)}, {"fovy", Num(fovy_deg)}});
+  }
+
+  // --- the rack: shelves, side walls, back, lips; bin frame of the target bin ---
+  const RackConfig& rk = sc.rack;
+  const Eigen::Isometry3d X_WR = ToIsometry(rk.pose);
+  XMLElement* rack = Add(world, "body",
+                         {{"name", "rack"}, {"pos", Vec(X_WR.translation())},
+                          {"quat", Quat(X_WR.linear())}});
+  const double t = rk.wall;
+  const double total_w = rk.columns * rk.bin_width + (rk.columns + 1) * t;
+  const double pitch = rk.bin_height + t;
+  const double top = rk.bottom + rk.rows * pitch;  // top surface of the roof board
+  const double depth = rk.bin_depth + t;           // interior plus back wall
+  for (int r = 0; r <= rk.rows; ++r) {
+    // Board r's top surface is the floor of bin row r (r == rows: the roof).
+    const double z_top = rk.bottom + r * pitch;
+    RackBox(rack, "rack_shelf" + std::to_string(r), {depth / 2, 0, z_top - t / 2},
+            {depth / 2, total_w / 2, t / 2}, rk);
+    if (r < rk.rows && rk.lip > 0)
+      RackBox(rack, "rack_lip" + std::to_string(r), {-t / 2, 0, z_top + rk.lip / 2},
+              {t / 2, total_w / 2, rk.lip / 2}, rk);
+  }
+  for (int c = 0; c <= rk.columns; ++c) {
+    const double y = -total_w / 2 + t / 2 + c * (rk.bin_width + t);
+    RackBox(rack, "rack_side" + std::to_string(c), {depth / 2, y, top / 2},
+            {depth / 2, t / 2, top / 2}, rk);
+  }
+  RackBox(rack, "rack_back", {depth - t / 2, 0, top / 2}, {t / 2, total_w / 2, top / 2}, rk);
+  {
+    const double y_c = -total_w / 2 + t + rk.bin_width / 2 + rk.target_column * (rk.bin_width + t);
+    const double z_f = rk.bottom + rk.target_row * pitch;
+    scene->bin_.X_WN = X_WR * Eigen::Translation3d(rk.bin_depth / 2, y_c, z_f);
+    scene->bin_.interior = {rk.bin_depth, rk.bin_width, rk.bin_height};
+    Add(rack, "geom",
+        {{"name", "bin_floor_plane"}, {"type", "plane"},
+         {"pos", Vec({rk.bin_depth / 2, y_c, z_f})},
+         {"size", Num(rk.bin_depth / 2) + " " + Num(rk.bin_width / 2) + " 0.01"},
+         {"friction", Num(rk.friction) + " 0.005 0.0001"}, {"group", "3"},
+         {"rgba", "0 0 0 0"}, {"contype", std::to_string(kBinFloorContype)},
+         {"conaffinity", std::to_string(kBinFloorConaffinity)}});
+  }
+
+  // --- the objects: one free body each ---
+  for (std::size_t i = 0; i < sc.objects.size(); ++i) {
+    const ObjectConfig& o = sc.objects[i];
+    const std::string where = sc.Where("objects[" + std::to_string(i) + "]");
+    SceneObject so;
+    so.name = o.name;
+    so.shape = o.shape;
+    so.mass = o.mass;
+    std::string material = "mat_" + o.name;
+    if (o.texture.type == TextureType::kChecker) {
+      Add(asset, "texture",
+          {{"name", "tex_" + o.name}, {"type", "2d"}, {"builtin", "checker"},
+           {"rgb1", Vec(o.color)}, {"rgb2", Vec(o.texture.color2)}, {"width", "64"},
+           {"height", "64"}});
+    } else if (o.texture.type == TextureType::kStripes) {
+      const std::string file = "textures/" + o.name + ".png";
+      scene->files_[file] = StripesPng(o.color, o.texture.color2);
+      Add(asset, "texture", {{"name", "tex_" + o.name}, {"type", "2d"}, {"file", file}});
+    }
+    if (o.texture.type == TextureType::kNone) {
+      Add(asset, "material", {{"name", material}, {"rgba", Rgba(o.color)}, {"specular", "0.2"}});
+    } else {
+      Add(asset, "material",
+          {{"name", material}, {"texture", "tex_" + o.name},
+           {"texrepeat", Num(o.texture.scale) + " " + Num(o.texture.scale)}, {"specular", "0.2"}});
+    }
+    std::string type, size, mesh_name;
+    switch (o.shape) {
+      case ShapeType::kBox:
+        type = "box", size = Vec(o.size / 2);
+        so.size = o.size;
+        break;
+      case ShapeType::kCylinder:
+        type = "cylinder", size = Num(o.radius) + " " + Num(o.height / 2);
+        so.radius = o.radius, so.height = o.height;
+        so.size = {2 * o.radius, 2 * o.radius, o.height};
+        break;
+      case ShapeType::kSphere:
+        type = "sphere", size = Num(o.radius);
+        so.radius = o.radius;
+        so.size = Eigen::Vector3d::Constant(2 * o.radius);
+        break;
+      case ShapeType::kMesh: {
+        const LoadedMesh lm = ImportMesh(o, sc.Where("objects[" + std::to_string(i) + "].mesh"));
+        const std::string file = "meshes/" + o.name + ".stl";
+        scene->files_[file] = lm.stl;
+        mesh_name = "mesh_" + o.name;
+        Add(asset, "mesh", {{"name", mesh_name}, {"file", file}});
+        type = "mesh";
+        so.size = lm.extent;
+        // Now that the mesh size is known, check that it fits the bin.
+        const double d = 2 * lm.radius;
+        const double room = std::min(rk.bin_width, rk.bin_depth);
+        if (d > room || d > rk.bin_height)
+          throw InputError(sc.Where("objects[" + std::to_string(i) + "].mesh") + ": mesh '" +
+                           o.name + "' (bounding diameter " + Num(d) +
+                           " m) does not fit in the bin (" + Num(rk.bin_depth) + " x " +
+                           Num(rk.bin_width) + " x " + Num(rk.bin_height) + " m)");
+        break;
+      }
+    }
+    XMLElement* body = Add(world, "body", {{"name", "obj_" + o.name}, {"pos", "0 0 -10"}});
+    Add(body, "freejoint", {{"name", "obj_" + o.name + "_joint"}});
+    XMLElement* g = Add(body, "geom",
+                        {{"name", "obj_" + o.name}, {"type", type}, {"material", material},
+                         {"mass", Num(o.mass)}, {"friction", Num(o.friction) + " 0.005 0.002"},
+                         {"condim", "6"}, {"solref", "0.004 1"}, {"solimp", "0.95 0.99 0.001"},
+                         {"contype", std::to_string(kObjContype)},
+                         {"conaffinity", std::to_string(kObjConaffinity)}, {"group", "0"}});
+    if (o.shape == ShapeType::kMesh) g->SetAttribute("mesh", mesh_name.c_str());
+    else g->SetAttribute("size", size.c_str());
+    (void)where;
+    scene->objects_.push_back(std::move(so));
+  }
+
+  tinyxml2::XMLPrinter printer;
+  doc.Print(&printer);
+  scene->xml_ = printer.CStr();
+
+  // --- compile from a virtual file system: the XML and the generated files ---
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  auto add_file = [&](const std::string& name, const void* data, std::size_t size) {
+    PB_CHECK(mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(size)) == 0,
+             "cannot add " << name << " to the MuJoCo VFS");
+    const int k = mj_findFileVFS(vfs.get(), name.c_str());
+    std::memcpy(vfs->filedata[k], data, size);
+  };
+  add_file("scene.xml", scene->xml_.data(), scene->xml_.size());
+  for (const auto& [name, bytes] : scene->files_) add_file(name, bytes.data(), bytes.size());
+  char error[1024] = "";
+  scene->model_ = mj_loadXML("scene.xml", vfs.get(), error, sizeof error);
+  mj_deleteVFS(vfs.get());
+  if (!scene->model_)
+    throw InputError(sc.file.string() + ": the assembled scene does not compile: " + error);
+  const mjModel* m = scene->model_;
+
+  // --- ids the rest of the harness needs ---
+  for (int j = 0; j < 6; ++j) {
+    const int jid = mj_name2id(m, mjOBJ_JOINT, kUr10JointNames[j]);
+    if (jid < 0) throw InputError(ur10_path.string() + ": no joint named " + kUr10JointNames[j]);
+    scene->arm_qpos_adr_[j] = m->jnt_qposadr[jid];
+    scene->arm_dof_adr_[j] = m->jnt_dofadr[jid];
+    scene->arm_actuator_[j] = -1;
+    for (int a = 0; a < m->nu; ++a)
+      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == jid)
+        scene->arm_actuator_[j] = a;
+    if (scene->arm_actuator_[j] < 0)
+      throw InputError(ur10_path.string() + ": no actuator drives " + kUr10JointNames[j]);
+  }
+  scene->flange_body_id_ = mj_name2id(m, mjOBJ_BODY, "flange");
+  scene->wrist_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kWristCameraName);
+  scene->fixed_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kFixedCameraName);
+  scene->geom_instance_.assign(m->ngeom, 0);
+  for (std::size_t i = 0; i < scene->objects_.size(); ++i) {
+    SceneObject& so = scene->objects_[i];
+    so.body_id = mj_name2id(m, mjOBJ_BODY, ("obj_" + so.name).c_str());
+    so.geom_id = mj_name2id(m, mjOBJ_GEOM, ("obj_" + so.name).c_str());
+    const int jid = m->body_jntadr[so.body_id];
+    so.qpos_adr = m->jnt_qposadr[jid];
+    so.dof_adr = m->jnt_dofadr[jid];
+    scene->geom_instance_[so.geom_id] = static_cast<int>(i) + 1;
+    // Surface points in the body frame: corners, rims, a sphere sampling or mesh vertices.
+    const Eigen::Vector3d h = so.size / 2;
+    switch (so.shape) {
+      case ShapeType::kBox:
+        for (int k = 0; k < 8; ++k)
+          so.hull_points.emplace_back(k & 1 ? h.x() : -h.x(), k & 2 ? h.y() : -h.y(), k & 4 ? h.z() : -h.z());
+        break;
+      case ShapeType::kCylinder:
+        for (int k = 0; k < 360; ++k) {
+          const double a = k * M_PI / 180;
+          for (double z : {-h.z(), h.z()})
+            so.hull_points.emplace_back(so.radius * std::cos(a), so.radius * std::sin(a), z);
+        }
+        break;
+      case ShapeType::kSphere:
+        // Fibonacci sphere: dense enough that the projected box is exact to ~0.1 px.
+        for (int k = 0; k < 4000; ++k) {
+          const double z = 1 - 2 * (k + 0.5) / 4000, rr = std::sqrt(1 - z * z);
+          const double a = k * M_PI * (3 - std::sqrt(5.0));
+          so.hull_points.emplace_back(so.radius * rr * std::cos(a), so.radius * rr * std::sin(a), so.radius * z);
+        }
+        break;
+      case ShapeType::kMesh: {
+        const int mid = m->geom_dataid[so.geom_id];
+        const Eigen::Vector3d gp(m->geom_pos[3 * so.geom_id], m->geom_pos[3 * so.geom_id + 1],
+                                 m->geom_pos[3 * so.geom_id + 2]);
+        const Eigen::Quaterniond gq(m->geom_quat[4 * so.geom_id], m->geom_quat[4 * so.geom_id + 1],
+                                    m->geom_quat[4 * so.geom_id + 2], m->geom_quat[4 * so.geom_id + 3]);
+        for (int v = 0; v < m->mesh_vertnum[mid]; ++v) {
+          const float* p = m->mesh_vert + 3 * (m->mesh_vertadr[mid] + v);
+          so.hull_points.push_back(gp + gq * Eigen::Vector3d(p[0], p[1], p[2]));
+        }
+        break;
+      }
+    }
+    for (const auto& p : so.hull_points) so.bounding_radius = std::max(so.bounding_radius, p.norm());
+  }
+
+  // --- observe configuration: from the scenario, else IK for the requested view ---
+  if (sc.robot.observe_q) {
+    scene->observe_q_ = *sc.robot.observe_q;
+  } else {
+    const ObserveConfig& ob = sc.camera.observe;
+    const Eigen::Vector3d dir =
+        Eigen::AngleAxisd(ob.azimuth, Eigen::Vector3d::UnitZ()) *
+        Eigen::Vector3d(-std::cos(ob.elevation), 0, std::sin(ob.elevation));
+    const Eigen::Vector3d p_NC = ob.look_at + ob.distance * dir;
+    const Eigen::Vector3d z_C = -dir;
+    Eigen::Vector3d y_C = -Eigen::Vector3d::UnitZ() + z_C.z() * z_C;  // image "down" ~ world down
+    y_C.normalize();
+    const Eigen::Matrix3d R_NC = (Eigen::Matrix3d() << y_C.cross(z_C), y_C, z_C).finished();
+    const Eigen::Isometry3d X_WC = scene->bin_.X_WN * MakeIsometry(p_NC, R_NC);
+    const Eigen::Isometry3d X_BF = scene->X_WB_.inverse() * X_WC * scene->X_FC_.inverse();
+    const auto q = Ur10IkNearest(X_BF, kUr10ObserveReference);
+    if (!q)
+      throw InputError(sc.Where("camera.observe") +
+                       ": the UR10 cannot reach the observe pose (camera at " +
+                       Vec(X_WC.translation()) + " m in the world); move the robot base, the "
+                       "rack or change camera.observe / robot.observe_q");
+    scene->observe_q_ = *q;
+  }
+  return scene;
+}
+
+}  // namespace pb

@@ -1,0 +1,106 @@
+// The simulated cell: one MJCF assembled from models/ (UR10, RG2), the generated rack and
+// the scenario's objects, compiled once into an immutable model (SimScene) that any number
+// of trials share; per-trial state lives in SimState (mjData plus what goes with it).
+#pragma once
+
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "sim/scenario.h"
+
+namespace pb {
+
+// Geometry of the bin that is picked from, in the world frame W.
+struct BinGeometry {
+  Eigen::Isometry3d X_WN = Eigen::Isometry3d::Identity();  // bin frame N: centre of the floor, x into the bin, z up
+  Eigen::Vector3d interior{0.4, 0.4, 0.3};                  // m: depth (x), width (y), height (z)
+  // True when p_W lies inside the interior, grown by `tol` (m) on every side.
+  bool Contains(const Eigen::Vector3d& p_W, double tol) const;
+};
+
+struct SceneObject {
+  std::string name;
+  ShapeType shape = ShapeType::kBox;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box extents; cylinder (2r, 2r, h); sphere (2r...); mesh AABB
+  double radius = 0;                               // cylinder, sphere (m)
+  double height = 0;                               // cylinder (m)
+  double bounding_radius = 0;                      // m, about the body origin
+  double mass = 0;                                 // kg
+  int body_id = -1;
+  int geom_id = -1;
+  int qpos_adr = -1;  // free joint: 7 qpos (x y z qw qx qy qz)
+  int dof_adr = -1;   // free joint: 6 dofs
+  std::vector<Eigen::Vector3d> hull_points;  // points on the surface in the body frame (for image boxes)
+};
+
+// Names of the arm joints, in DH order.
+inline constexpr const char* kUr10JointNames[6] = {
+    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+    "wrist_1_joint",      "wrist_2_joint",       "wrist_3_joint"};
+
+inline constexpr const char* kWristCameraName = "wrist_camera";
+inline constexpr const char* kFixedCameraName = "fixed_camera";
+
+class SimScene {
+ public:
+  // Assembles and compiles the scene. Throws InputError (bad scenario, missing mesh, a model
+  // file that does not compile) naming what and where.
+  static std::shared_ptr<const SimScene> Build(const Scenario& scenario);
+  ~SimScene();
+  SimScene(const SimScene&) = delete;
+  SimScene& operator=(const SimScene&) = delete;
+
+  const mjModel* model() const { return model_; }
+  const Scenario& scenario() const { return scenario_; }
+  // The assembled MJCF text and the generated files (meshes, textures) it refers to by
+  // relative path; written out together it loads in any MuJoCo 2.2.2 tool.
+  const std::string& xml() const { return xml_; }
+  const std::map<std::string, std::vector<unsigned char>>& files() const { return files_; }
+
+  const std::vector<SceneObject>& objects() const { return objects_; }
+  int ObjectIndex(const std::string& name) const;  // -1 when absent
+  // Instance id per geom (object index + 1, 0 for everything else), for the mask.
+  const std::vector<int>& geom_instance() const { return geom_instance_; }
+
+  const BinGeometry& bin() const { return bin_; }
+  const Eigen::Isometry3d& X_WB() const { return X_WB_; }  // robot base in the world
+  const std::array<int, 6>& arm_qpos_adr() const { return arm_qpos_adr_; }
+  const std::array<int, 6>& arm_dof_adr() const { return arm_dof_adr_; }
+  const std::array<int, 6>& arm_actuator() const { return arm_actuator_; }
+  int wrist_camera_id() const { return wrist_camera_id_; }
+  int fixed_camera_id() const { return fixed_camera_id_; }  // -1 without a fixed camera
+  int flange_body_id() const { return flange_body_id_; }
+  // Joint configuration at which the wrist camera observes the bin (scenario or IK).
+  const Eigen::Matrix<double, 6, 1>& observe_q() const { return observe_q_; }
+  // Pose of the wrist camera's optical frame in the flange frame.
+  const Eigen::Isometry3d& X_FC() const { return X_FC_; }
+
+ private:
+  SimScene() = default;
+  Scenario scenario_;
+  mjModel* model_ = nullptr;
+  std::string xml_;
+  std::map<std::string, std::vector<unsigned char>> files_;
+  std::vector<SceneObject> objects_;
+  std::vector<int> geom_instance_;
+  BinGeometry bin_;
+  Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_FC_ = Eigen::Isometry3d::Identity();
+  std::array<int, 6> arm_qpos_adr_{}, arm_dof_adr_{}, arm_actuator_{};
+  int wrist_camera_id_ = -1, fixed_camera_id_ = -1, flange_body_id_ = -1;
+  Eigen::Matrix<double, 6, 1> observe_q_ = Eigen::Matrix<double, 6, 1>::Zero();
+};
+
+// Routes MuJoCo's warnings and errors into the project's error path (installed once; safe
+// to call many times). Errors throw pb::CheckError; warnings are logged and counted.
+void InstallMujocoHandlers();
+// Number of MuJoCo warnings seen by this process since start (tests fail on any).
+int MujocoWarningCount();
+
+}  // namespace pb

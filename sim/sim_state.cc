@@ -1,0 +1,311 @@
+#include "sim/sim_state.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "pipeline/check.h"
+#include "pipeline/pose.h"
+#include "pipeline/random.h"
+
+namespace pb {
+
+SimState::SimState(std::shared_ptr<const SimScene> scene) : scene_(std::move(scene)) {
+  PB_CHECK(scene_ && scene_->model(), "SimState needs a compiled scene");
+  data_ = mj_makeData(scene_->model());
+  PB_CHECK(data_ != nullptr, "mj_makeData failed (out of memory?)");
+  TeleportArm(scene_->observe_q());
+}
+
+SimState::~SimState() {
+  if (data_) mj_deleteData(data_);
+}
+
+void SimState::TeleportArm(const ArmJoints& q) {
+  const mjModel* m = model();
+  for (int j = 0; j < 6; ++j) {
+    data_->qpos[scene_->arm_qpos_adr()[j]] = q[j];
+    data_->qvel[scene_->arm_dof_adr()[j]] = 0;
+    data_->ctrl[scene_->arm_actuator()[j]] = q[j];
+  }
+  arm_target_ = q;
+  mj_forward(m, data_);
+}
+
+ArmJoints SimState::ArmPositions() const {
+  ArmJoints q;
+  for (int j = 0; j < 6; ++j) q[j] = data_->qpos[scene_->arm_qpos_adr()[j]];
+  return q;
+}
+
+void SimState::CheckFinite(const char* where) const {
+  const mjModel* m = model();
+  for (int i = 0; i < m->nq; ++i)
+    if (!std::isfinite(data_->qpos[i]))
+      throw SimUnstableError(std::string(where) + ": qpos[" + std::to_string(i) +
+                             "] is not finite at t = " + std::to_string(data_->time) + " s");
+  for (int i = 0; i < m->nv; ++i)
+    if (!std::isfinite(data_->qvel[i]) || std::abs(data_->qvel[i]) > 1e3)
+      throw SimUnstableError(std::string(where) + ": qvel[" + std::to_string(i) + "] = " +
+                             std::to_string(data_->qvel[i]) + " at t = " +
+                             std::to_string(data_->time) + " s (blow-up)");
+}
+
+void SimState::Step(int n) {
+  const mjModel* m = model();
+  const auto& act = scene_->arm_actuator();
+  const auto& dof = scene_->arm_dof_adr();
+  for (int k = 0; k < n; ++k) {
+    // The UR controller compensates gravity and Coriolis itself; the position servo only
+    // corrects tracking errors. qfrc_bias is from the previous step (one step of lag).
+    for (int j = 0; j < 6; ++j) {
+      data_->ctrl[act[j]] = arm_target_[j];
+      data_->qfrc_applied[dof[j]] = data_->qfrc_bias[dof[j]];
+    }
+    mj_step(m, data_);
+    for (int w : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC})
+      if (data_->warning[w].number > 0)
+        throw SimUnstableError("MuJoCo reported an unstable simulation (warning " +
+                               std::to_string(w) + ") at t = " + std::to_string(data_->time) +
+                               " s");
+  }
+  CheckFinite("simulation step");
+}
+
+Eigen::Isometry3d SimState::ObjectPose(int i) const {
+  const SceneObject& o = scene_->objects().at(i);
+  const mjtNum* p = data_->xpos + 3 * o.body_id;
+  const mjtNum* q = data_->xquat + 4 * o.body_id;
+  return MakeIsometry(Eigen::Vector3d(p[0], p[1], p[2]),
+                      Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix());
+}
+
+double SimState::ObjectSpeed(int i) const {
+  const mjtNum* v = data_->qvel + scene_->objects().at(i).dof_adr;
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+double SimState::ObjectAngularSpeed(int i) const {
+  const mjtNum* v = data_->qvel + scene_->objects().at(i).dof_adr + 3;
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+void SimState::SetObjectPose(int i, const Eigen::Isometry3d& X_WO) {
+  const SceneObject& o = scene_->objects().at(i);
+  mjtNum* q = data_->qpos + o.qpos_adr;
+  const Eigen::Quaterniond quat(X_WO.linear());
+  q[0] = X_WO.translation().x(), q[1] = X_WO.translation().y(), q[2] = X_WO.translation().z();
+  q[3] = quat.w(), q[4] = quat.x(), q[5] = quat.y(), q[6] = quat.z();
+  for (int k = 0; k < 6; ++k) data_->qvel[o.dof_adr + k] = 0;
+}
+
+namespace {
+
+Eigen::Matrix3d RandomRotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
+// Explicit poses may not interpenetrate more than the limit; name the pair if they do.
+// Only contacts of object `only` (instance index) count when only >= 0.
+void CheckSpawnPenetration(const SimState& state, const Scenario& sc, bool is_drop, int only = -1) {
+  const mjModel* m = state.model();
+  const mjData* d = state.data();
+  const auto& inst = state.scene().geom_instance();
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    const int a = inst[con.geom1], b = inst[con.geom2];
+    if ((a == 0 && b == 0) || -con.dist <= sc.placement.max_penetration) continue;
+    if (only >= 0 && a != only + 1 && b != only + 1) continue;
+    const int obj = only >= 0 ? only : (a ? a - 1 : b - 1);
+    auto name = [&](int g) {
+      const char* n = mj_id2name(m, mjOBJ_GEOM, g);
+      return std::string(n ? n : "geom " + std::to_string(g));
+    };
+    std::ostringstream os;
+    os << sc.Where("objects[" + std::to_string(obj) + "].pose") << ": '" << name(con.geom1)
+       << "' and '" << name(con.geom2) << "' interpenetrate by " << -con.dist * 1000
+       << " mm at spawn (limit " << sc.placement.max_penetration * 1000 << " mm)";
+    if (is_drop) os << " - drop sampling failed, report this scenario";
+    throw InputError(os.str());
+  }
+}
+
+
+// Box of the hull points of object i rotated by R: lower and upper corner.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> RotatedBox(const SceneObject& o,
+                                                        const Eigen::Matrix3d& R) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  for (const auto& p : o.hull_points) {
+    const Eigen::Vector3d q = R * p;
+    lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  }
+  return {lo, hi};
+}
+
+// Drops the objects one at a time, like a person emptying a bag into the bin: each is
+// spawned above the pile at a random position and orientation, and falls for a moment
+// before the next one comes. Objects not yet dropped wait frozen outside the cell.
+void DropObjects(SimState& state, std::mt19937_64& rng, SettleReport& report) {
+  const SimScene& scene = state.scene();
+  const Scenario& sc = scene.scenario();
+  const PlacementConfig& pl = sc.placement;
+  const BinGeometry& bin = scene.bin();
+  const auto& objects = scene.objects();
+  const int n = static_cast<int>(objects.size());
+  std::vector<Eigen::Isometry3d> park(n);
+  for (int i = 0; i < n; ++i) {
+    park[i] = Eigen::Isometry3d::Identity();
+    park[i].translation() = Eigen::Vector3d(-3.0, -2.0 + 0.4 * i, 1.0);
+    state.SetObjectPose(i, park[i]);
+  }
+  const double dt = state.model()->opt.timestep;
+  for (int i = 0; i < n; ++i) {
+    // Top of the pile so far, in the bin frame.
+    double pile_top = 0.0;
+    for (int k = 0; k < i; ++k) {
+      const Eigen::Isometry3d X = bin.X_WN.inverse() * state.ObjectPose(k);
+      for (const auto& p : objects[k].hull_points) pile_top = std::max(pile_top, (X * p).z());
+    }
+    bool placed = false;
+    for (int attempt = 0; attempt < 50 && !placed; ++attempt) {
+      ++report.spawn_attempts;
+      const Eigen::Matrix3d R = RandomRotation(rng);
+      const auto [lo, hi] = RotatedBox(objects[i], R);
+      const double room_x = bin.interior.x() - 2 * pl.margin - (hi.x() - lo.x());
+      const double room_y = bin.interior.y() - 2 * pl.margin - (hi.y() - lo.y());
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double ux = u(rng), uy = u(rng);
+      const double z = pile_top + pl.drop_height - lo.z();
+      if (room_x < 0 || room_y < 0 || z + hi.z() > bin.interior.z() - 0.002) continue;
+      const Eigen::Vector3d c(-bin.interior.x() / 2 + pl.margin - lo.x() + ux * room_x,
+                              -bin.interior.y() / 2 + pl.margin - lo.y() + uy * room_y, z);
+      state.SetObjectPose(i, bin.X_WN * MakeIsometry(c, R));
+      placed = true;
+    }
+    if (!placed)
+      throw InputError(sc.Where("placement") + ": cannot drop object '" + objects[i].name +
+                       "' into the bin: after " + std::to_string(i) +
+                       " objects the pile is too high for the bin above (pile top " +
+                       std::to_string(pile_top) + " m, bin height " +
+                       std::to_string(bin.interior.z()) +
+                       " m); use fewer or smaller objects or a lower placement.drop_height");
+    mj_forward(state.model(), state.data());
+    CheckSpawnPenetration(state, sc, true, i);
+    // Let it fall and come nearly to rest (at most 1 s) before the next one.
+    const double t_end = state.time() + 1.0;
+    int calm = 0;
+    while (state.time() < t_end && calm < static_cast<int>(0.05 / dt)) {
+      for (int k = i + 1; k < n; ++k) state.SetObjectPose(k, park[k]);
+      state.Step(1);
+      bool moving = false;
+      for (int k = 0; k <= i && !moving; ++k) moving = state.ObjectSpeed(k) > 5 * pl.rest_speed;
+      calm = moving ? 0 : calm + 1;
+    }
+  }
+}
+
+
+// One placement and settle; throws InputError when the result is not a valid scene.
+void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& report) {
+  const SimScene& scene = state.scene();
+  const Scenario& sc = scene.scenario();
+  const PlacementConfig& pl = sc.placement;
+  const BinGeometry& bin = scene.bin();
+  const auto& objects = scene.objects();
+  const int n = static_cast<int>(objects.size());
+
+  mj_resetData(state.model(), state.data());
+  state.TeleportArm(scene.observe_q());
+  if (pl.mode == PlacementMode::kExplicit) {
+    for (int i = 0; i < n; ++i) {
+      const PoseConfig& p = *sc.objects[i].pose;
+      state.SetObjectPose(i, bin.X_WN * MakeIsometry(p.xyz, RotationFromRpy(p.rpy)));
+    }
+    mj_forward(state.model(), state.data());
+    CheckSpawnPenetration(state, sc, false);
+  } else {
+    DropObjects(state, rng, report);
+  }
+
+  // Settle: simulate until every object stays below the rest speeds for rest_duration.
+  const double dt = state.model()->opt.timestep;
+  const double t0 = state.time();
+  double rest_since = -1;
+  while (true) {
+    state.Step(1);
+    bool rest = true;
+    for (int i = 0; i < n && rest; ++i)
+      rest = state.ObjectSpeed(i) < pl.rest_speed && state.ObjectAngularSpeed(i) < pl.rest_angular;
+    if (!rest) rest_since = -1;
+    else if (rest_since < 0) rest_since = state.time();
+    if (rest_since >= 0 && state.time() - rest_since >= pl.rest_duration - 1e-9) break;
+    if (state.time() - t0 > pl.settle_time + dt / 2) {
+      std::ostringstream os;
+      os << sc.Where("placement.settle_time") << ": the scene did not come to rest within "
+         << pl.settle_time << " s; still moving:";
+      for (int i = 0; i < n; ++i)
+        if (state.ObjectSpeed(i) >= pl.rest_speed || state.ObjectAngularSpeed(i) >= pl.rest_angular)
+          os << " " << objects[i].name << " (" << state.ObjectSpeed(i) << " m/s, "
+             << state.ObjectAngularSpeed(i) << " rad/s)";
+      throw InputError(os.str());
+    }
+  }
+  report.settle_time = state.time() - t0;
+
+  // Every object must have come to rest inside the bin interior.
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Isometry3d X = state.ObjectPose(i);
+    for (const auto& p : objects[i].hull_points) {
+      if (bin.Contains(X * p, 0.006)) continue;
+      const Eigen::Vector3d c = bin.X_WN.inverse() * X.translation();
+      std::ostringstream os;
+      os << sc.Where("objects[" + std::to_string(i) + "]") << ": object '" << objects[i].name
+         << "' is not inside the bin after settling (centre at " << c.transpose()
+         << " m in the bin frame)";
+      throw InputError(os.str());
+    }
+  }
+
+}
+
+}  // namespace
+
+SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed) {
+  const SimScene& scene = state.scene();
+  const Scenario& sc = scene.scenario();
+  const auto& objects = scene.objects();
+  const int n = static_cast<int>(objects.size());
+  SettleReport report;
+  std::mt19937_64 rng = DeriveRng(seed, RngStream::kPlacement);
+  if (sc.placement.mode == PlacementMode::kExplicit) {
+    PlaceAndSettleOnce(state, rng, report);
+  } else {
+    // A random drop can end with an object leaning on the front lip or still rocking; such
+    // a draw is discarded and the drop repeated with the next draws of the same stream, so
+    // the result stays a function of the seed.
+    constexpr int kDropAttempts = 8;
+    for (int attempt = 1;; ++attempt) {
+      try {
+        PlaceAndSettleOnce(state, rng, report);
+        break;
+      } catch (const InputError& e) {
+        if (attempt == kDropAttempts)
+          throw InputError(std::string(e.what()) + " (in each of " +
+                           std::to_string(kDropAttempts) + " drops)");
+      }
+    }
+  }
+
+  if (sc.target == "random") {
+    std::mt19937_64 trng = DeriveRng(seed, RngStream::kTarget);
+    report.target = objects[std::uniform_int_distribution<int>(0, n - 1)(trng)].name;
+  } else {
+    report.target = sc.target;
+  }
+  return report;
+}
+
+}  // namespace pb

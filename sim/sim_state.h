@@ -1,0 +1,67 @@
+// Per-trial simulation state over a shared SimScene: the mjData, the arm's joint targets
+// and the stepping loop (arm servo with gravity feed-forward, instability checks), plus
+// placing the objects (explicit or seeded drop) and settling them until at rest.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "sim/scene.h"
+
+namespace pb {
+
+using ArmJoints = Eigen::Matrix<double, 6, 1>;
+
+class SimState {
+ public:
+  explicit SimState(std::shared_ptr<const SimScene> scene);
+  ~SimState();
+  SimState(const SimState&) = delete;
+  SimState& operator=(const SimState&) = delete;
+
+  const SimScene& scene() const { return *scene_; }
+  const mjModel* model() const { return scene_->model(); }
+  mjData* data() { return data_; }
+  const mjData* data() const { return data_; }
+
+  // Puts the arm at q at rest (positions, targets), and recomputes kinematics.
+  void TeleportArm(const ArmJoints& q);
+  void SetArmTarget(const ArmJoints& q) { arm_target_ = q; }
+  ArmJoints ArmPositions() const;
+
+  // Advances n physics steps with the arm servoing to its target. Throws
+  // SimUnstableError when the state becomes non-finite or MuJoCo reports instability.
+  void Step(int n = 1);
+  double time() const { return data_->time; }
+
+  // Pose of object i (scene order) in the world, and its linear / angular speed.
+  Eigen::Isometry3d ObjectPose(int i) const;
+  double ObjectSpeed(int i) const;
+  double ObjectAngularSpeed(int i) const;
+  // Places object i at X_WO, at rest.
+  void SetObjectPose(int i, const Eigen::Isometry3d& X_WO);
+
+ private:
+  void CheckFinite(const char* where) const;
+  std::shared_ptr<const SimScene> scene_;
+  mjData* data_ = nullptr;
+  ArmJoints arm_target_ = ArmJoints::Zero();
+};
+
+struct SettleReport {
+  double settle_time = 0;   // s of simulated time until every object was at rest
+  int spawn_attempts = 0;   // drop placement: poses sampled in all
+  std::string target;       // the target object's name
+};
+
+// Places the scenario's objects (explicit poses, or dropped at random), checks that nothing
+// interpenetrates deeply, settles the scene until every object is at rest and inside the
+// bin, and picks the target (by name, or at random). The random streams come from `seed`
+// (RngStream::kPlacement, kTarget). Throws InputError naming the scenario file, line and
+// key when the scene cannot be made valid.
+SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed);
+
+}  // namespace pb
