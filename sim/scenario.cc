@@ -444,6 +444,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
   std::set<std::string> names;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const std::string p = "objects[" + std::to_string(i) + "]";
+    s.lines[p] = objects[i].Mark().line + 1;
     ObjectConfig o = ReadObject(r, objects[i], p);
     if (!names.insert(o.name).second)
       r.Fail(objects[i]["name"], p + ".name", "duplicate object name '" + o.name + "'");

@@ -73,9 +73,10 @@ struct CameraConfig {
   PoseConfig fixed;
 };
 
+// A spot light (MuJoCo's default 45 deg cut-off) or a directional light.
 struct LightConfig {
-  Eigen::Vector3d pos{0.0, 0.0, 2.4};      // m, world
-  Eigen::Vector3d dir{0.3, 0.0, -1.0};     // direction (normalised on load)
+  Eigen::Vector3d pos{0.1, -0.4, 1.7};     // m, world
+  Eigen::Vector3d dir{0.9, 0.4, -0.85};    // direction (normalised on load)
   double diffuse = 0.6;                    // 0-1 intensity of the diffuse term
   double specular = 0.1;                   // 0-1
   bool directional = false;
@@ -146,7 +147,10 @@ struct Scenario {
   RackConfig rack;
   RobotConfig robot;
   CameraConfig camera;
-  std::vector<LightConfig> lights{LightConfig{}};
+  // Default: a key light over the robot's left shoulder that casts shadows, and a fill.
+  std::vector<LightConfig> lights{
+      LightConfig{},
+      LightConfig{{0.1, 0.5, 1.3}, {0.9, -0.5, -0.45}, 0.3, 0.0, false, false}};
   LightVariationConfig light_variation;
   std::vector<ObjectConfig> objects;
   PlacementConfig placement;

@@ -1,0 +1,595 @@
+// The arm and gripper models: models/ur10.xml follows the DH table and its servos track;
+// models/rg2.xml matches the closed-form geometry of sim/rg2_model.h, and the simulated RG2
+// lifts and holds objects without slip or jitter.
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+#include <tinyxml2.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "pipeline/check.h"
+#include "sim/rg2_model.h"
+#include "tests/test_data.h"
+
+namespace pb {
+namespace {
+
+// --- MuJoCo plumbing -------------------------------------------------------------------
+
+void FailOnWarning(const char* msg) { ADD_FAILURE() << "MuJoCo warning: " << msg; }
+void FailOnError(const char* msg) {
+  ADD_FAILURE() << "MuJoCo error: " << msg;
+  throw std::runtime_error(msg);
+}
+
+// Every test here fails on any MuJoCo warning (mju_user_warning) or error.
+class MujocoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    old_warning_ = mju_user_warning;
+    old_error_ = mju_user_error;
+    mju_user_warning = FailOnWarning;
+    mju_user_error = FailOnError;
+  }
+  void TearDown() override {
+    mju_user_warning = old_warning_;
+    mju_user_error = old_error_;
+  }
+
+ private:
+  void (*old_warning_)(const char*) = nullptr;
+  void (*old_error_)(const char*) = nullptr;
+};
+
+struct ModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
+using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+
+// Loads a file; a compiler message (error or warning) fails the test.
+ModelPtr LoadFile(const std::string& path) {
+  char error[1000] = "";
+  ModelPtr m(mj_loadXML(path.c_str(), nullptr, error, sizeof error));
+  EXPECT_TRUE(m) << path << ": " << error;
+  EXPECT_STREQ(error, "") << path;
+  return m;
+}
+
+// Loads MJCF text through MuJoCo's virtual file system.
+ModelPtr LoadString(const std::string& xml) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "scene.xml";
+  EXPECT_EQ(mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())), 0);
+  const int i = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
+  char error[1000] = "";
+  ModelPtr m(mj_loadXML(name, vfs.get(), error, sizeof error));
+  mj_deleteVFS(vfs.get());
+  EXPECT_TRUE(m) << error << "\n" << xml;
+  EXPECT_STREQ(error, "");
+  return m;
+}
+
+// Splices models/rg2.xml into `scene` the way the scene builder does it: its top body into
+// `parent`, its <default>, <asset>, <equality> and <actuator> sections to the top level, its
+// <compiler> and <option> dropped (the scene has its own).
+void SpliceRg2(tinyxml2::XMLDocument& scene, tinyxml2::XMLElement* parent) {
+  tinyxml2::XMLDocument rg2;
+  const std::string path = testing::RepoPath("models/rg2.xml").string();
+  ASSERT_EQ(rg2.LoadFile(path.c_str()), tinyxml2::XML_SUCCESS) << path;
+  for (const tinyxml2::XMLElement* e = rg2.RootElement()->FirstChildElement(); e != nullptr;
+       e = e->NextSiblingElement()) {
+    const std::string tag = e->Name();
+    if (tag == "compiler" || tag == "option" || tag == "size") continue;
+    if (tag == "worldbody") {
+      for (const tinyxml2::XMLElement* b = e->FirstChildElement(); b != nullptr;
+           b = b->NextSiblingElement()) {
+        parent->InsertEndChild(b->DeepClone(&scene));
+      }
+    } else {
+      scene.RootElement()->InsertEndChild(e->DeepClone(&scene));
+    }
+  }
+}
+
+std::string Print(const tinyxml2::XMLDocument& doc) {
+  tinyxml2::XMLPrinter printer;
+  doc.Print(&printer);
+  return printer.CStr();
+}
+
+// The body element with this name attribute, depth first; nullptr if none.
+tinyxml2::XMLElement* FindBody(tinyxml2::XMLElement* e, const std::string& name) {
+  for (tinyxml2::XMLElement* c = e->FirstChildElement(); c != nullptr;
+       c = c->NextSiblingElement()) {
+    const char* n = c->Attribute("name");
+    if (std::string(c->Name()) == "body" && n != nullptr && name == n) return c;
+    if (tinyxml2::XMLElement* found = FindBody(c, name)) return found;
+  }
+  return nullptr;
+}
+
+// A scene with the RG2 under a body "mount" whose z points down (approach from above), a table
+// whose top is z = 0, and `objects` (MJCF body elements). The mount is driven kinematically on
+// a vertical slide joint (world z = its qpos) rather than as a mocap body: a mocap body is
+// teleported and carries no velocity into the contact solver, so pads on it would slide up
+// the object instead of lifting it by friction. A heavy armature keeps contact forces from
+// moving the mount between the steps that set its position and velocity.
+std::string Rg2Scene(const std::string& objects, double timestep) {
+  const std::string head =
+      "<mujoco model=\"rg2_test\">\n"
+      "  <compiler angle=\"radian\"/>\n"
+      "  <option timestep=\"" + std::to_string(timestep) +
+      "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\"/>\n"
+      "  <worldbody>\n"
+      "    <geom name=\"table\" type=\"box\" pos=\"0 0 -0.02\" size=\"0.3 0.3 0.02\"\n"
+      "          contype=\"2\" conaffinity=\"3\" rgba=\"0.5 0.4 0.3 1\"/>\n"
+      "    <body name=\"mount\" quat=\"0 1 0 0\">\n"
+      "      <joint name=\"mount_lift\" type=\"slide\" axis=\"0 0 -1\" armature=\"1000\"/>\n"
+      "    </body>\n" +
+      objects +
+      "  </worldbody>\n"
+      "</mujoco>\n";
+  tinyxml2::XMLDocument scene;
+  EXPECT_EQ(scene.Parse(head.c_str()), tinyxml2::XML_SUCCESS) << head;
+  SpliceRg2(scene, FindBody(scene.RootElement(), "mount"));
+  return Print(scene);
+}
+
+int Id(const mjModel* m, mjtObj type, const char* name) {
+  const int id = mj_name2id(m, type, name);
+  PB_CHECK(id >= 0, "no object named " << name);
+  return id;
+}
+
+Eigen::Vector3d Vec(const mjtNum* p) { return Eigen::Vector3d(p[0], p[1], p[2]); }
+Eigen::Matrix3d Mat(const mjtNum* r) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+}
+
+// Gripper-side view of a running RG2 scene: the mount frame G and the pad sites.
+struct Rg2Probe {
+  explicit Rg2Probe(const mjModel* m)
+      : mount_body(Id(m, mjOBJ_BODY, "mount")),
+        lift_qpos(m->jnt_qposadr[Id(m, mjOBJ_JOINT, "mount_lift")]),
+        lift_dof(m->jnt_dofadr[Id(m, mjOBJ_JOINT, "mount_lift")]),
+        left_site(Id(m, mjOBJ_SITE, "rg2_left_pad")),
+        right_site(Id(m, mjOBJ_SITE, "rg2_right_pad")) {}
+  Eigen::Vector3d p_WG(const mjData* d) const { return Vec(d->xpos + 3 * mount_body); }
+  Eigen::Matrix3d R_WG(const mjData* d) const { return Mat(d->xmat + 9 * mount_body); }
+  // Pad-site midpoint (the TCP) in G.
+  Eigen::Vector3d p_GT(const mjData* d) const {
+    const Eigen::Vector3d mid =
+        0.5 * (Vec(d->site_xpos + 3 * left_site) + Vec(d->site_xpos + 3 * right_site));
+    return R_WG(d).transpose() * (mid - p_WG(d));
+  }
+  // Distance between the pad faces along G's y.
+  double SiteOpening(const mjData* d) const {
+    const Eigen::Vector3d delta =
+        Vec(d->site_xpos + 3 * left_site) - Vec(d->site_xpos + 3 * right_site);
+    return (R_WG(d).transpose() * delta).y();
+  }
+  // Puts the mount at height z (m) moving at z_rate (m/s).
+  void SetMount(mjData* d, double z, double z_rate) const {
+    d->qpos[lift_qpos] = z;
+    d->qvel[lift_dof] = z_rate;
+  }
+  int mount_body, lift_qpos, lift_dof, left_site, right_site;
+};
+
+// Steps the scene with the gripper controller for `seconds`; the mount follows mount_z(t) (m,
+// t from the call), and after_step() runs after each step.
+template <typename MountZ, typename AfterStep>
+void Simulate(const mjModel* m, mjData* d, Rg2Controller& rg2, const Rg2Probe& probe,
+              double seconds, MountZ mount_z, AfterStep after_step) {
+  const double dt = m->opt.timestep;
+  const int steps = static_cast<int>(std::round(seconds / dt));
+  for (int i = 0; i < steps; ++i) {
+    const double t = i * dt;
+    probe.SetMount(d, mount_z(t), (mount_z(t + dt) - mount_z(t)) / dt);
+    rg2.Step(m, d);
+    mj_step(m, d);
+    after_step();
+  }
+}
+template <typename MountZ>
+void Simulate(const mjModel* m, mjData* d, Rg2Controller& rg2, const Rg2Probe& probe,
+              double seconds, MountZ mount_z) {
+  Simulate(m, d, rg2, probe, seconds, mount_z, [] {});
+}
+
+// --- Standalone models -----------------------------------------------------------------
+
+class ModelsTest : public MujocoTest {};
+
+TEST_F(ModelsTest, Ur10AndRg2LoadStandaloneWithoutWarnings) {
+  for (const char* file : {"models/ur10.xml", "models/rg2.xml"}) {
+    SCOPED_TRACE(file);
+    ModelPtr m = LoadFile(testing::RepoPath(file).string());
+    ASSERT_TRUE(m);
+    DataPtr d(mj_makeData(m.get()));
+    for (int i = 0; i < 500; ++i) mj_step(m.get(), d.get());
+    for (int i = 0; i < mjNWARNING; ++i) EXPECT_EQ(d->warning[i].number, 0) << "warning " << i;
+  }
+  ModelPtr ur10 = LoadFile(testing::RepoPath("models/ur10.xml").string());
+  ASSERT_TRUE(ur10);
+  for (const char* body : {"ur10_base", "shoulder_link", "upper_arm_link", "forearm_link",
+                           "wrist_1_link", "wrist_2_link", "wrist_3_link", "flange"}) {
+    EXPECT_GE(mj_name2id(ur10.get(), mjOBJ_BODY, body), 0) << body;
+  }
+  EXPECT_GE(mj_name2id(ur10.get(), mjOBJ_SITE, "flange_site"), 0);
+  EXPECT_EQ(ur10->nu, 6);
+  EXPECT_NEAR(mj_getTotalmass(ur10.get()), 4.0 + 7.778 + 12.93 + 3.87 + 1.96 + 1.96 + 0.202,
+              1e-9);
+  // The RG2 controller refuses a model without the gripper.
+  EXPECT_THROW(Rg2Controller{ur10.get()}, InputError);
+  ModelPtr rg2 = LoadFile(testing::RepoPath("models/rg2.xml").string());
+  ASSERT_TRUE(rg2);
+  EXPECT_NO_THROW(Rg2Controller{rg2.get()});
+}
+
+// The flange site follows the product of the DH link transforms exactly.
+TEST_F(ModelsTest, Ur10FlangeFollowsTheDhTable) {
+  ModelPtr m = LoadFile(testing::RepoPath("models/ur10.xml").string());
+  ASSERT_TRUE(m);
+  DataPtr d(mj_makeData(m.get()));
+  const double pi = 3.14159265358979323846;
+  const std::array<double, 6> dh_d = {0.1273, 0, 0, 0.163941, 0.1157, 0.0922};
+  const std::array<double, 6> dh_a = {0, -0.612, -0.5723, 0, 0, 0};
+  const std::array<double, 6> dh_alpha = {pi / 2, 0, 0, pi / 2, -pi / 2, 0};
+  const int site = Id(m.get(), mjOBJ_SITE, "flange_site");
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-pi, pi);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < 6; ++i) {
+      const double q = trial == 0 ? 0.0 : angle(rng);
+      d->qpos[m->jnt_qposadr[i]] = q;
+      X_BF = X_BF * Eigen::AngleAxisd(q, Eigen::Vector3d::UnitZ()) *
+             Eigen::Translation3d(dh_a[i], 0, dh_d[i]) *
+             Eigen::AngleAxisd(dh_alpha[i], Eigen::Vector3d::UnitX());
+    }
+    mj_kinematics(m.get(), d.get());
+    EXPECT_LT((Vec(d->site_xpos + 3 * site) - X_BF.translation()).norm(), 1e-9) << trial;
+    EXPECT_LT((Mat(d->site_xmat + 9 * site) - X_BF.rotation()).norm(), 1e-9) << trial;
+  }
+}
+
+// With the feed-forward the model's header asks for (bias + damping * qd_ref + M qdd_ref), the
+// position servos hold a pose and track a brisk motion tightly.
+TEST_F(ModelsTest, Ur10ServosTrackWithFeedForward) {
+  ModelPtr m = LoadFile(testing::RepoPath("models/ur10.xml").string());
+  ASSERT_TRUE(m);
+  m->opt.timestep = 0.002;
+  DataPtr d(mj_makeData(m.get()));
+  const int n = m->nv;
+  ASSERT_EQ(n, 6);
+  const std::array<double, 6> q0 = {0.3, -1.2, 1.6, -1.9, -1.57, 0.4};
+  for (int i = 0; i < n; ++i) d->qpos[i] = q0[i];
+  // q_ref = q0 + A (1 - cos w t): peak speed A w = 0.9 rad/s, peak acceleration 2.7 rad/s^2.
+  const double amplitude = 0.3, omega = 3.0, hold = 1.0;
+  std::vector<mjtNum> qdd(n), mqdd(n);
+  double hold_error = 0, track_error = 0;
+  while (d->time < hold + 2.0) {
+    const double t = std::max(0.0, d->time - hold);
+    const double q_off = d->time < hold ? 0 : amplitude * (1 - std::cos(omega * t));
+    const double qd_ref = d->time < hold ? 0 : amplitude * omega * std::sin(omega * t);
+    const double qdd_ref = d->time < hold ? 0 : amplitude * omega * omega * std::cos(omega * t);
+    mj_step1(m.get(), d.get());
+    std::fill(qdd.begin(), qdd.end(), qdd_ref);
+    mj_mulM(m.get(), d.get(), mqdd.data(), qdd.data());
+    for (int i = 0; i < n; ++i) {
+      const double err = std::abs(d->qpos[i] - (q0[i] + q_off));
+      (d->time < hold ? hold_error : track_error) =
+          std::max(d->time < hold ? hold_error : track_error, err);
+      d->ctrl[i] = q0[i] + q_off;
+      d->qfrc_applied[i] = d->qfrc_bias[i] + m->dof_damping[i] * qd_ref + mqdd[i];
+    }
+    mj_step2(m.get(), d.get());
+  }
+  std::printf("[ur10] max joint error: holding %.2e rad, tracking 0.9 rad/s %.2e rad\n",
+              hold_error, track_error);
+  EXPECT_LT(hold_error, 1e-4);
+  EXPECT_LT(track_error, 2e-3);
+}
+
+// The gripper spliced into the arm's flange: the files merge without name clashes, the TCP
+// lies Rg2TcpDepth along the flange's z, robot parts never touch each other whatever the pose
+// (the collision bits), only the world; and the arm holds a pose while the gripper moves.
+TEST_F(ModelsTest, Ur10WithRg2MergesAndNeverSelfCollides) {
+  tinyxml2::XMLDocument doc;
+  const std::string path = testing::RepoPath("models/ur10.xml").string();
+  ASSERT_EQ(doc.LoadFile(path.c_str()), tinyxml2::XML_SUCCESS);
+  tinyxml2::XMLElement* flange = FindBody(doc.RootElement(), "flange");
+  ASSERT_NE(flange, nullptr);
+  SpliceRg2(doc, flange);
+  tinyxml2::XMLElement* floor = doc.NewElement("geom");
+  floor->SetAttribute("name", "floor");
+  floor->SetAttribute("type", "plane");
+  floor->SetAttribute("size", "3 3 0.1");
+  floor->SetAttribute("pos", "0 0 -0.3");
+  floor->SetAttribute("contype", 2);
+  floor->SetAttribute("conaffinity", 3);
+  doc.RootElement()->FirstChildElement("worldbody")->InsertFirstChild(floor);
+  ModelPtr m = LoadString(Print(doc));
+  ASSERT_TRUE(m);
+  DataPtr d(mj_makeData(m.get()));
+  const int floor_id = Id(m.get(), mjOBJ_GEOM, "floor");
+  const int flange_site = Id(m.get(), mjOBJ_SITE, "flange_site");
+  const int left = Id(m.get(), mjOBJ_SITE, "rg2_left_pad");
+  const int right = Id(m.get(), mjOBJ_SITE, "rg2_right_pad");
+
+  mj_forward(m.get(), d.get());
+  const Eigen::Vector3d mid = 0.5 * (Vec(d->site_xpos + 3 * left) + Vec(d->site_xpos + 3 * right));
+  const Eigen::Vector3d p_FT = Mat(d->site_xmat + 9 * flange_site).transpose() *
+                               (mid - Vec(d->site_xpos + 3 * flange_site));
+  EXPECT_LT((p_FT - Eigen::Vector3d(0, 0, Rg2TcpDepth(0.055))).norm(), 1e-9);
+
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-3.14159, 3.14159);
+  int floor_contacts = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    for (int i = 0; i < 6; ++i) d->qpos[i] = angle(rng);
+    mj_forward(m.get(), d.get());
+    for (int k = 0; k < d->ncon; ++k) {
+      const bool with_floor = d->contact[k].geom1 == floor_id || d->contact[k].geom2 == floor_id;
+      EXPECT_TRUE(with_floor) << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[k].geom1) << " - "
+                              << mj_id2name(m.get(), mjOBJ_GEOM, d->contact[k].geom2);
+      floor_contacts += with_floor;
+    }
+  }
+  EXPECT_GT(floor_contacts, 0) << "the robot should touch the world";
+
+  // Hold a pose (gravity feed-forward on the arm) while the gripper opens.
+  mj_resetData(m.get(), d.get());
+  const std::array<double, 6> q0 = {0.3, -1.2, 1.6, -1.9, -1.57, 0.4};
+  for (int i = 0; i < 6; ++i) d->qpos[i] = d->ctrl[i] = q0[i];
+  Rg2Controller rg2(m.get());
+  rg2.Command(0.08, 20);
+  double error = 0;
+  while (d->time < 1.0) {
+    mj_step1(m.get(), d.get());
+    for (int i = 0; i < 6; ++i) d->qfrc_applied[i] = d->qfrc_bias[i];
+    rg2.Step(m.get(), d.get());
+    mj_step2(m.get(), d.get());
+    for (int i = 0; i < 6; ++i) error = std::max(error, std::abs(d->qpos[i] - q0[i]));
+  }
+  EXPECT_LT(error, 1e-3);
+  EXPECT_NEAR(rg2.Opening(d.get()), 0.08, 0.001);
+  EXPECT_FALSE(rg2.Busy());
+}
+
+// --- RG2 geometry ------------------------------------------------------------------------
+
+class Rg2Test : public MujocoTest {};
+
+TEST_F(Rg2Test, ClosedFormGeometry) {
+  EXPECT_NEAR(Rg2OpeningFromAngle(-kRg2MaxHingeAngle), 0.0, 1e-12);
+  EXPECT_NEAR(Rg2OpeningFromAngle(kRg2MaxHingeAngle), kRg2MaxOpening, 1e-12);
+  for (double o : {0.0, 0.01, 0.055, 0.08, 0.11}) {
+    EXPECT_NEAR(Rg2OpeningFromAngle(Rg2AngleFromOpening(o)), o, 1e-12);
+  }
+  EXPECT_NEAR(Rg2TcpDepth(0.055), kRg2PivotDepth + kRg2LinkLength + kRg2PadBelowLinkEnd, 1e-12);
+  EXPECT_NEAR(Rg2TcpDepth(0.0), Rg2TcpDepth(kRg2MaxOpening), 1e-12);
+  EXPECT_LT(Rg2TcpDepth(0.0), Rg2TcpDepth(0.055) - 0.007);  // the arc: 7.4 mm of depth
+  EXPECT_THROW(Rg2TcpDepth(0.12), CheckError);
+  EXPECT_THROW(Rg2AngleFromOpening(-0.01), CheckError);
+}
+
+// Full stroke in simulation, the closed-form TCP depth against the pad sites, and no grip
+// detected when closing on nothing.
+TEST_F(Rg2Test, StrokeAndTcpDepthMatchTheModel) {
+  ModelPtr m = LoadString(Rg2Scene("", 0.002));
+  ASSERT_TRUE(m);
+  DataPtr d(mj_makeData(m.get()));
+  Rg2Controller rg2(m.get());
+  const Rg2Probe probe(m.get());
+  const auto still = [](double) { return 0.5; };
+
+  rg2.Command(kRg2MaxOpening, 20);
+  Simulate(m.get(), d.get(), rg2, probe, 1.5, still);
+  EXPECT_FALSE(rg2.Busy());
+  EXPECT_NEAR(probe.SiteOpening(d.get()), 0.110, 0.001);
+  EXPECT_NEAR(rg2.Opening(d.get()), 0.110, 0.001);
+
+  rg2.Command(0.0, 20);
+  Simulate(m.get(), d.get(), rg2, probe, 0.05, still);
+  EXPECT_TRUE(rg2.Busy());
+  Simulate(m.get(), d.get(), rg2, probe, 1.5, still);
+  EXPECT_NEAR(probe.SiteOpening(d.get()), 0.0, 0.001);
+  EXPECT_FALSE(rg2.GripDetected()) << "closed on nothing";
+  EXPECT_FALSE(rg2.Busy());
+
+  for (double opening : {0.02, 0.055, 0.09}) {
+    rg2.Command(opening, 20);
+    Simulate(m.get(), d.get(), rg2, probe, 1.0, still);
+    const double site_opening = probe.SiteOpening(d.get());
+    const Eigen::Vector3d p_GT = probe.p_GT(d.get());
+    std::printf("[rg2] commanded %.4f m: site opening %.5f, joint opening %.5f, TCP depth %.5f "
+                "(closed form %.5f)\n",
+                opening, site_opening, rg2.Opening(d.get()), p_GT.z(), Rg2TcpDepth(site_opening));
+    EXPECT_NEAR(site_opening, opening, 0.001);
+    EXPECT_NEAR(rg2.Opening(d.get()), site_opening, 0.0005);
+    EXPECT_NEAR(p_GT.z(), Rg2TcpDepth(site_opening), 0.001);
+    EXPECT_NEAR(p_GT.x(), 0.0, 0.0005);
+    EXPECT_NEAR(p_GT.y(), 0.0, 0.0005);
+    EXPECT_FALSE(rg2.GripDetected());
+    EXPECT_FALSE(rg2.Busy());
+  }
+}
+
+// --- RG2 grasps ----------------------------------------------------------------------------
+
+struct GraspCase {
+  const char* name;
+  const char* geom;   // MJCF geom attributes of the object (type, size, mass)
+  double width;       // m, across the grasp (G's y)
+  double height;      // m
+  double force;       // N, commanded grip force
+  double timestep;    // s
+};
+
+struct GraspResult {
+  bool grip_detected = false;
+  double grip_time = 0;          // s from the close command
+  double opening = 0;            // m, at rest after the grip (from the hinge angles)
+  double site_opening = 0;       // m, at rest after the grip (pad sites)
+  double slip_hold = 0;          // m, max object motion in G during the 2 s hold
+  double slip_total = 0;         // m, max object motion in G from the grip to the end
+  double jitter_rms = 0;         // m/s, RMS object speed in G during the hold
+  double rise = 0;               // m, object rise
+  double mount_rise = 0;         // m, gripper rise
+  double pad_force = 0;          // N, mean normal force per pad during the hold
+  double tilt_deg = 0;           // object rotation during the hold
+  double creep = 0;              // m/s, object drift in G over the last second of the hold
+};
+
+GraspResult Grasp(const GraspCase& c) {
+  const std::string object = std::string("    <body name=\"object\" pos=\"0 0 ") +
+                             std::to_string(c.height / 2 + 1e-4) +
+                             "\">\n      <freejoint/>\n      <geom name=\"object_geom\" " + c.geom +
+                             " contype=\"2\" conaffinity=\"3\" rgba=\"0.2 0.6 0.9 1\"/>\n"
+                             "    </body>\n";
+  ModelPtr m = LoadString(Rg2Scene(object, c.timestep));
+  PB_CHECK(m, "scene did not load");
+  DataPtr d(mj_makeData(m.get()));
+  Rg2Controller rg2(m.get());
+  const Rg2Probe probe(m.get());
+  const int body = Id(m.get(), mjOBJ_BODY, "object");
+  const int object_geom = Id(m.get(), mjOBJ_GEOM, "object_geom");
+  const int left_pad = Id(m.get(), mjOBJ_GEOM, "rg2_left_pad_col");
+  const int right_pad = Id(m.get(), mjOBJ_GEOM, "rg2_right_pad_col");
+  const double dt = m->opt.timestep;
+
+  // Pads centred 2 cm below the object's top once closed on it.
+  const double z_grasp = c.height - 0.02 + Rg2TcpDepth(c.width);
+  const double z_pre = z_grasp + 0.10;
+  GraspResult r;
+
+  rg2.Command(kRg2MaxOpening, c.force);
+  Simulate(m.get(), d.get(), rg2, probe, 0.6, [&](double) { return z_pre; });
+  Simulate(m.get(), d.get(), rg2, probe, 1.0, [&](double t) { return z_pre - 0.10 * t; });
+  const double object_z0 = d->xpos[3 * body + 2];
+
+  rg2.Command(0.0, c.force);
+  const double t_close = d->time;
+  while (!rg2.GripDetected() && d->time - t_close < 2.0) {
+    Simulate(m.get(), d.get(), rg2, probe, dt, [&](double) { return z_grasp; });
+  }
+  r.grip_detected = rg2.GripDetected();
+  r.grip_time = d->time - t_close;
+  Simulate(m.get(), d.get(), rg2, probe, 0.3, [&](double) { return z_grasp; });
+  r.opening = rg2.Opening(d.get());
+  r.site_opening = probe.SiteOpening(d.get());
+
+  // Object position and orientation in G.
+  const auto p_GO = [&] {
+    return Eigen::Vector3d(probe.R_WG(d.get()).transpose() *
+                           (Vec(d->xpos + 3 * body) - probe.p_WG(d.get())));
+  };
+  const auto R_GO = [&] {
+    return Eigen::Matrix3d(probe.R_WG(d.get()).transpose() * Mat(d->xmat + 9 * body));
+  };
+  const Eigen::Vector3d p_grip = p_GO();
+  const double mount_z0 = probe.p_WG(d.get()).z();
+
+  // Lift 0.15 m at 0.1 m/s.
+  Simulate(m.get(), d.get(), rg2, probe, 1.5, [&](double t) { return z_grasp + 0.10 * t; },
+           [&] { r.slip_total = std::max(r.slip_total, (p_GO() - p_grip).norm()); });
+
+  // Hold 2 s.
+  const Eigen::Vector3d p_hold = p_GO();
+  const Eigen::Matrix3d R_hold = R_GO();
+  const double z_top = z_grasp + 0.15;
+  double speed2 = 0, force_sum = 0;
+  const int hold_steps = static_cast<int>(std::round(2.0 / dt));
+  Eigen::Vector3d p_prev = p_hold, p_mid = p_hold;
+  int hold_step = 0;
+  Simulate(m.get(), d.get(), rg2, probe, 2.0, [&](double) { return z_top; }, [&] {
+    const Eigen::Vector3d p = p_GO();
+    r.slip_hold = std::max(r.slip_hold, (p - p_hold).norm());
+    r.slip_total = std::max(r.slip_total, (p - p_grip).norm());
+    speed2 += ((p - p_prev) / dt).squaredNorm();
+    p_prev = p;
+    if (++hold_step == hold_steps / 2) p_mid = p;
+    for (int k = 0; k < d->ncon; ++k) {
+      const mjContact& con = d->contact[k];
+      const bool pad = con.geom1 == left_pad || con.geom1 == right_pad ||
+                       con.geom2 == left_pad || con.geom2 == right_pad;
+      if (!pad || (con.geom1 != object_geom && con.geom2 != object_geom)) continue;
+      mjtNum f[6];
+      mj_contactForce(m.get(), d.get(), k, f);
+      force_sum += f[0];
+    }
+  });
+  r.jitter_rms = std::sqrt(speed2 / hold_steps);
+  r.creep = (p_GO() - p_mid).norm() / 1.0;
+  r.pad_force = force_sum / hold_steps / 2;
+  const Eigen::AngleAxisd turn(R_hold.transpose() * R_GO());
+  r.tilt_deg = turn.angle() * 180 / 3.14159265358979323846;
+  r.rise = d->xpos[3 * body + 2] - object_z0;
+  r.mount_rise = probe.p_WG(d.get()).z() - mount_z0;
+  for (int i = 0; i < mjNWARNING; ++i) EXPECT_EQ(d->warning[i].number, 0) << "warning " << i;
+  return r;
+}
+
+class Rg2GraspTest : public MujocoTest, public ::testing::WithParamInterface<GraspCase> {};
+
+TEST_P(Rg2GraspTest, LiftsAndHoldsWithoutSlip) {
+  const GraspCase& c = GetParam();
+  const GraspResult r = Grasp(c);
+  std::printf("[rg2 grasp] %-14s %4.0f N dt %.0f ms: grip %d after %.3f s, opening %.2f mm "
+              "(sites %.2f, width %.1f), slip hold %.3f mm, total %.3f mm, jitter %.3f mm/s, "
+              "creep %.3f mm/s, rise %.2f / %.2f mm, pad force %.1f N, tilt %.4f deg\n",
+              c.name, c.force, c.timestep * 1e3, r.grip_detected, r.grip_time, r.opening * 1e3,
+              r.site_opening * 1e3, c.width * 1e3, r.slip_hold * 1e3, r.slip_total * 1e3,
+              r.jitter_rms * 1e3, r.creep * 1e3, r.rise * 1e3, r.mount_rise * 1e3, r.pad_force, r.tilt_deg);
+  EXPECT_TRUE(r.grip_detected);
+  EXPECT_NEAR(r.opening, c.width, 0.002);
+  EXPECT_NEAR(r.site_opening, c.width, 0.002);
+  EXPECT_NEAR(r.mount_rise, 0.15, 1e-6);
+  EXPECT_NEAR(r.rise, r.mount_rise, 0.005);
+  EXPECT_LT(r.slip_hold, 0.003);
+  EXPECT_LT(r.slip_total, 0.005);
+  EXPECT_LT(r.jitter_rms, 0.005);
+  EXPECT_NEAR(r.pad_force, c.force, 0.1 * c.force);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Objects, Rg2GraspTest,
+    ::testing::Values(
+        GraspCase{"box_500g", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"0.5\"", 0.06, 0.10,
+                  20, 0.002},
+        GraspCase{"box_500g", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"0.5\"", 0.06, 0.10,
+                  5, 0.002},
+        GraspCase{"box_500g_1ms", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"0.5\"", 0.06,
+                  0.10, 20, 0.001},
+        GraspCase{"box_50g", "type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.05\"", 0.04, 0.06,
+                  20, 0.002},
+        GraspCase{"box_50g", "type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.05\"", 0.04, 0.06,
+                  5, 0.002},
+        GraspCase{"cylinder_200g", "type=\"cylinder\" size=\"0.03 0.05\" mass=\"0.2\"", 0.06,
+                  0.10, 20, 0.002},
+        GraspCase{"cylinder_200g", "type=\"cylinder\" size=\"0.03 0.05\" mass=\"0.2\"", 0.06,
+                  0.10, 5, 0.002}),
+    [](const ::testing::TestParamInfo<GraspCase>& info) {
+      return std::string(info.param.name) + "_" +
+             std::to_string(static_cast<int>(info.param.force)) + "N";
+    });
+
+}  // namespace
+}  // namespace pb
