@@ -67,7 +67,7 @@
         <!-- Rubber finger pads: high friction, torsional friction, stiff contact. -->
         <default class="rg2_pad">
           <geom condim="4" friction="1.3 0.01 0.0001" priority="1"
-                solref="0.004 1" solimp="0.95 0.99 0.001"/>
+                solref="0.004 1" solimp="0.99 0.999 0.001"/>
         </default>
       </default>
       <default class="rg2_finger">

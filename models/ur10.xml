@@ -48,16 +48,16 @@
       <position ctrllimited="true" ctrlrange="-6.283185307179586 6.283185307179586"
                 forcelimited="true"/>
       <default class="ur10_size4">
-        <joint armature="0.5" damping="200"/>
-        <position kp="5000" forcerange="-330 330"/>
+        <joint armature="0.5" damping="600"/>
+        <position kp="20000" forcerange="-330 330"/>
       </default>
       <default class="ur10_size3">
-        <joint armature="0.3" damping="100"/>
-        <position kp="2500" forcerange="-150 150"/>
+        <joint armature="0.3" damping="250"/>
+        <position kp="10000" forcerange="-150 150"/>
       </default>
       <default class="ur10_size2">
-        <joint armature="0.1" damping="10"/>
-        <position kp="500" forcerange="-56 56"/>
+        <joint armature="0.1" damping="20"/>
+        <position kp="2000" forcerange="-56 56"/>
       </default>
       <default class="ur10_visual">
         <geom type="cylinder" group="2" contype="0" conaffinity="0" material="ur10_silver"/>

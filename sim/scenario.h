@@ -133,7 +133,9 @@ struct PlacementConfig {
 
 struct PhysicsConfig {
   double timestep = 0.002;           // s
-  std::string integrator = "implicit";  // Euler | RK4 | implicit
+  // Euler: MuJoCo integrates joint damping implicitly in Euler, which is all the stiff parts
+  // of the arm servo and the fingers need (see models/rg2.xml), at less cost than implicit.
+  std::string integrator = "Euler";  // Euler | RK4 | implicit
   std::string cone = "elliptic";     // pyramidal | elliptic
   double impratio = 10.0;            // frictional-to-normal impedance ratio
   int iterations = 50;               // constraint solver iterations

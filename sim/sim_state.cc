@@ -10,11 +10,12 @@
 
 namespace pb {
 
-SimState::SimState(std::shared_ptr<const SimScene> scene) : scene_(std::move(scene)) {
-  PB_CHECK(scene_ && scene_->model(), "SimState needs a compiled scene");
+SimState::SimState(std::shared_ptr<const SimScene> scene)
+    : scene_(std::move(scene)), gripper_(scene_->model()) {
   data_ = mj_makeData(scene_->model());
   PB_CHECK(data_ != nullptr, "mj_makeData failed (out of memory?)");
   TeleportArm(scene_->observe_q());
+  gripper_.Command(kRg2MaxOpening, kRg2MinForce);
 }
 
 SimState::~SimState() {
@@ -62,6 +63,7 @@ void SimState::Step(int n) {
       data_->ctrl[act[j]] = arm_target_[j];
       data_->qfrc_applied[dof[j]] = data_->qfrc_bias[dof[j]];
     }
+    gripper_.Step(m, data_);
     mj_step(m, data_);
     for (int w : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC})
       if (data_->warning[w].number > 0)

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "sim/rg2_model.h"
 #include "sim/scene.h"
 
 namespace pb {
@@ -37,6 +38,10 @@ class SimState {
   void Step(int n = 1);
   double time() const { return data_->time; }
 
+  // The simulated RG2 firmware; Step() runs it every physics step. Starts fully open.
+  Rg2Controller& gripper() { return gripper_; }
+  const Rg2Controller& gripper() const { return gripper_; }
+
   // Pose of object i (scene order) in the world, and its linear / angular speed.
   Eigen::Isometry3d ObjectPose(int i) const;
   double ObjectSpeed(int i) const;
@@ -49,6 +54,7 @@ class SimState {
   std::shared_ptr<const SimScene> scene_;
   mjData* data_ = nullptr;
   ArmJoints arm_target_ = ArmJoints::Zero();
+  Rg2Controller gripper_;
 };
 
 struct SettleReport {

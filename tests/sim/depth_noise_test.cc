@@ -186,7 +186,9 @@ TEST(DepthNoiseTest, FlatWallStdMatchesSigmaZ) {
 }
 
 TEST(DepthNoiseTest, ReadingsOutsideTheWorkingRangeAreLost) {
-  const std::vector<double> bands = {0.3, 0.45, 0.6, 2.0, 3.5, 4.5, 6.0};
+  // 0.495 and 4.02 m: the true depth is outside, though noise would often bring the
+  // reading inside; the sensor still reports nothing.
+  const std::vector<double> bands = {0.3, 0.495, 0.6, 2.0, 3.5, 4.02, 6.0};
   const int rows = kK.height / static_cast<int>(bands.size());
   cv::Mat ideal = Constant(1.0);
   for (std::size_t i = 0; i < bands.size(); ++i) {
@@ -301,6 +303,16 @@ TEST(DepthNoiseTest, DepthEdgesDropOutAndJitterLaterally) {
   EXPECT_LT(static_cast<double>(swapped) / kept, 0.55);
   EXPECT_EQ(far_untouched, rows);
 
+  // edge_jump is relative: a 4 cm step at 3 m (1.3 %) is no edge, a 1.5 cm step at 0.6 m
+  // (2.5 %) is one. The boundary between the two halves lies between rows 239 and 240.
+  auto boundary_nan = [&](double z_top, double z_bottom) {
+    cv::Mat ideal = Constant(z_top);
+    ideal(cv::Rect(0, kK.height / 2, kK.width, kK.height / 2)).setTo(z_bottom);
+    return NaNFraction(Noisy(ideal, {}, 17), cv::Rect(0, kK.height / 2 - 1, kK.width, 2));
+  };
+  EXPECT_EQ(boundary_nan(3.0, 3.04), 0.0);
+  EXPECT_NEAR(boundary_nan(0.6, 0.615), config.edge_dropout, 0.05);
+
   KinectV1NoiseConfig sharp = config;
   sharp.edge_dropout = 0.0;
   sharp.lateral_px = 0.0;
@@ -322,6 +334,10 @@ TEST(DepthNoiseTest, GrazingSurfacesLoseTheirReadings) {
   no_grazing.grazing_deg = 90.0;
   no_grazing.grazing_ramp_deg = 0.0;
   EXPECT_LT(NaNFraction(Noisy(at85, no_grazing, 9), window), 0.05);
+
+  // Steep but not grazing, far away: large absolute depth steps between pixels (4 cm) but
+  // small relative ones, so neither grazing nor edge loss.
+  EXPECT_LT(NaNFraction(Noisy(TiltedPlane(60.0, 3.5), {}, 9), window), 0.01);
 
   // Facing the camera at 30 deg: kept. At 70 deg, inside the 65 - 75 deg ramp: about half.
   EXPECT_LT(NaNFraction(Noisy(TiltedPlane(30.0, 1.5), {}, 9), window), 1e-3);

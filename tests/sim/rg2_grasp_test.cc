@@ -456,6 +456,7 @@ struct GraspResult {
   double pad_force = 0;          // N, mean normal force per pad during the hold
   double tilt_deg = 0;           // object rotation during the hold
   double creep = 0;              // m/s, object drift in G over the last second of the hold
+  bool grip_at_end = false;      // GripDetected() at the end of the hold
 };
 
 GraspResult Grasp(const GraspCase& c) {
@@ -507,14 +508,23 @@ GraspResult Grasp(const GraspCase& c) {
   const Eigen::Vector3d p_grip = p_GO();
   const double mount_z0 = probe.p_WG(d.get()).z();
 
-  // Lift 0.15 m at 0.1 m/s.
-  Simulate(m.get(), d.get(), rg2, probe, 1.5, [&](double t) { return z_grasp + 0.10 * t; },
+  // Lift 0.15 m at 0.1 m/s, starting and stopping at 2 m/s^2 as an arm would (an instant stop
+  // shows up as a one-step 50 mm/s blip in the relative speed, not as jitter).
+  const double lift = 0.15, speed = 0.10, accel = 2.0;
+  const double ramp = speed / accel, lift_time = lift / speed + ramp;
+  const auto lift_z = [&](double t) {
+    t = std::clamp(t, 0.0, lift_time);
+    if (t < ramp) return z_grasp + 0.5 * accel * t * t;
+    if (t < lift_time - ramp) return z_grasp + 0.5 * accel * ramp * ramp + speed * (t - ramp);
+    return z_grasp + lift - 0.5 * accel * (lift_time - t) * (lift_time - t);
+  };
+  Simulate(m.get(), d.get(), rg2, probe, lift_time, lift_z,
            [&] { r.slip_total = std::max(r.slip_total, (p_GO() - p_grip).norm()); });
 
   // Hold 2 s.
   const Eigen::Vector3d p_hold = p_GO();
   const Eigen::Matrix3d R_hold = R_GO();
-  const double z_top = z_grasp + 0.15;
+  const double z_top = z_grasp + lift;
   double speed2 = 0, force_sum = 0;
   const int hold_steps = static_cast<int>(std::round(2.0 / dt));
   Eigen::Vector3d p_prev = p_hold, p_mid = p_hold;
@@ -538,6 +548,7 @@ GraspResult Grasp(const GraspCase& c) {
   });
   r.jitter_rms = std::sqrt(speed2 / hold_steps);
   r.creep = (p_GO() - p_mid).norm() / 1.0;
+  r.grip_at_end = rg2.GripDetected();
   r.pad_force = force_sum / hold_steps / 2;
   const Eigen::AngleAxisd turn(R_hold.transpose() * R_GO());
   r.tilt_deg = turn.angle() * 180 / 3.14159265358979323846;
@@ -559,6 +570,7 @@ TEST_P(Rg2GraspTest, LiftsAndHoldsWithoutSlip) {
               r.site_opening * 1e3, c.width * 1e3, r.slip_hold * 1e3, r.slip_total * 1e3,
               r.jitter_rms * 1e3, r.creep * 1e3, r.rise * 1e3, r.mount_rise * 1e3, r.pad_force, r.tilt_deg);
   EXPECT_TRUE(r.grip_detected);
+  EXPECT_TRUE(r.grip_at_end);
   EXPECT_NEAR(r.opening, c.width, 0.002);
   EXPECT_NEAR(r.site_opening, c.width, 0.002);
   EXPECT_NEAR(r.mount_rise, 0.15, 1e-6);
@@ -590,6 +602,18 @@ INSTANTIATE_TEST_SUITE_P(
       return std::string(info.param.name) + "_" +
              std::to_string(static_cast<int>(info.param.force)) + "N";
     });
+
+// The friction is real: 2 x 3 N x 1.3 cannot carry a 2 kg box, which slides out of the pads,
+// and the gripper then reports no grip.
+TEST_F(Rg2Test, TooWeakGripLosesAHeavyBox) {
+  const GraspResult r =
+      Grasp({"box_2kg", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"2\"", 0.06, 0.10, 3, 0.002});
+  std::printf("[rg2 grasp] box_2kg 3 N: grip %d, rise %.1f mm of %.1f, grip at end %d\n",
+              r.grip_detected, r.rise * 1e3, r.mount_rise * 1e3, r.grip_at_end);
+  EXPECT_TRUE(r.grip_detected);
+  EXPECT_LT(r.rise, 0.05);
+  EXPECT_FALSE(r.grip_at_end);
+}
 
 }  // namespace
 }  // namespace pb
