@@ -20,8 +20,14 @@
     times stiffer than the normal ones, so a held object does not creep out of the pads.
   - condim 4 on the pads (sliding + torsional friction): a single contact on a cylinder can then
     resist the object turning about the grasp axis; rolling friction (condim 6) is not needed.
+  - pad contacts: friction 1.3 (rubber), torsional 0.01 m; solref 0.004 1 with
+    solimp 0.99 0.999 0.001 (hard contact: MuJoCo's soft contacts sink deeper into light
+    objects; with these values a 10 g box under 40 N sinks 0.3 mm per side, a 0.5 kg box
+    0.01 mm, and the held object creeps down at only about 0.03 mm/s).
   The pads carry priority="1", so their friction, condim, solref and solimp win over whatever
-  the object geoms say.
+  the object geoms say. The grasp test (tests/sim/rg2_grasp_test.cc) measured, lifting 0.15 m
+  at 0.1 m/s and holding 2 s: slip < 0.15 mm, relative speed RMS < 0.07 mm/s, opening at rest
+  within 0.1 mm of the object width, pad force within 1 % of the command.
 
   Collision bits (same scheme as ur10.xml): robot (arm and gripper) contype=1 conaffinity=2,
   world (table, rack, bin, objects) contype=2 conaffinity=3. Gripper parts never touch each

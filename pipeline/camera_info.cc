@@ -124,10 +124,11 @@ void WriteCameraInfoYaml(const std::filesystem::path& path, const CameraIntrinsi
   os << "image_width: " << k.width << "\n";
   os << "image_height: " << k.height << "\n";
   {
-    // Quoted so that any name ("", "null", "123", "a: b") reads back as the same string.
-    YAML::Emitter quoted;
-    quoted << YAML::DoubleQuoted << camera_name;
-    os << "camera_name: " << quoted.c_str() << "\n";
+    // The emitter quotes a name only where YAML would read it as something else ("",
+    // "null", "123", "a: b"), so plain names look as in ROS files.
+    YAML::Emitter name;
+    name << camera_name;
+    os << "camera_name: " << name.c_str() << "\n";
   }
   WriteMatrix(os, "camera_matrix", 3, 3, {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1});
   os << "distortion_model: plumb_bob\n";

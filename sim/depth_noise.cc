@@ -26,11 +26,11 @@ constexpr std::uint8_t kEdge = 2;       // next to a depth discontinuity
 bool HasSurface(float z) { return z > 0.0f; }
 
 // Tables of the 128-layer normal ziggurat (Doornik 2005, "An improved ziggurat method to
-// generate normal random samples"): x_[i] are the layer edges, ratio_[i] = x_[i+1] / x_[i].
+// generate normal random samples"): x[i] are the layer edges, ratio[i] = x[i + 1] / x[i].
 struct Ziggurat {
   static constexpr int kLayers = 128;
-  static constexpr double kR = 3.442619855899;           // start of the tail
-  static constexpr double kV = 9.91256303526217e-3;      // area of each layer
+  static constexpr double kR = 3.442619855899;       // start of the tail
+  static constexpr double kV = 9.91256303526217e-3;  // area of each layer
   std::array<double, kLayers + 1> x{};
   std::array<double, kLayers> ratio{};
 
@@ -55,7 +55,7 @@ const Ziggurat& ZigguratTables() {
 // The random numbers of one frame. The caller's mt19937_64 seeds a xoshiro256** stream
 // (Blackman and Vigna) with exactly four draws, so that the caller's generator advances by
 // the same amount whatever the image, and the per-pixel draws cost a few instructions
-// (mt19937_64 through libstdc++ costs ~45). The distributions are our own formulas, so a
+// (mt19937_64 through libstdc++ costs ~45 instructions). The distributions are our own formulas, so a
 // seed gives the same image with any standard library (the std ones are implementation-
 // defined).
 class Draws {
@@ -380,10 +380,10 @@ void ApplyDepthNoise(DepthNoiseProfile profile, const KinectV1NoiseConfig& c,
       // 6. Axial noise, then 7. disparity quantisation.
       z += KinectV1SigmaZ(c, z) * draws.Gaussian();
       if (quantise) {
-        // Truncating d + 0.5 rounds a positive disparity (std::round is a libm call).
-        const double d = z > 0.0 ? bf_s / z + 0.5 : 0.0;
-        const std::size_t steps = d < static_cast<double>(quantised_z.size())
-                                      ? static_cast<std::size_t>(d)
+        // Truncating steps + 0.5 rounds a positive disparity (std::round is a libm call).
+        const double half_up = z > 0.0 ? bf_s / z + 0.5 : 0.0;
+        const std::size_t steps = half_up < static_cast<double>(quantised_z.size())
+                                      ? static_cast<std::size_t>(half_up)
                                       : 0;  // z < min_range
         out[u] = quantised_z[steps];
       } else {

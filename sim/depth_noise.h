@@ -35,9 +35,12 @@
 //     f_d = disparity_focal, s = subpixel; the step grows as z^2 s / (b f_d). It adds
 //     about step^2 / 12 to the variance of (6): ~15 % more std at 2 m. subpixel = 0
 //     disables it.
-// Random numbers are drawn in raster order, only for pixels that reach a random step, so a
-// given seed and input always give the same image. A 640x480 frame takes a few ms; the only
-// allocations are a per-frame copy of the ideal depth and a flag image.
+// Randomness: kinect_v1 takes exactly four draws from the caller's generator, whatever the
+// image, to seed its own xoshiro256** stream (kIdeal takes none); that stream is consumed in
+// raster order, only by pixels that reach a random step, with our own uniform and ziggurat
+// normal formulas. So a seed and an input always give the same image, on any standard
+// library. Cost: a few ms per 640x480 frame, single-threaded; per-frame buffers only (a
+// copy of the ideal depth, a flag image, two small tables), nothing allocated per pixel.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -73,7 +73,8 @@ struct Rg2ControllerConfig {
 // by dy = L cos(theta) dtheta along y turns the hinge by dtheta, so by virtual work a torque tau
 // balances a pad force tau / (L cos theta). Free fingers move at max_speed; fingers stopped by
 // an object saturate the loop (the integral winds up to F), so each pad then presses with
-// exactly the commanded force F, whatever the opening.
+// the commanded force F, whatever the opening. (A load W pulling a pad along z adds
+// W tan(theta) to its normal force, as on the real linkage: +8 % for 1.5 kg held at 100 mm.)
 struct Rg2Controller {
   explicit Rg2Controller(const mjModel* m, Rg2ControllerConfig config = {});
 

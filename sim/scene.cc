@@ -32,6 +32,9 @@ constexpr int kObjContype = 4, kObjConaffinity = 1 | 2 | 4 | 8;
 // MuJoCo 2.2.2 makes one contact for a cylinder lying on a box, which lets it rock for
 // ever, but several for a cylinder on a plane.
 constexpr int kBinFloorContype = 8, kBinFloorConaffinity = 0;
+// The target bin's floor board then touches the robot only, so that objects on the floor
+// do not make every contact twice (board and plane).
+constexpr int kTargetBoardContype = 16, kTargetBoardConaffinity = 1;
 constexpr int kRobotContype = 1, kRobotConaffinity = 2 | 4;
 
 // Reference for choosing among the IK branches of the observe pose: shoulder towards the
@@ -213,13 +216,13 @@ Eigen::Isometry3d ToIsometry(const PoseConfig& p) {
 const Eigen::Matrix3d kOpticalToMujocoCam = Eigen::Vector3d(1, -1, -1).asDiagonal();
 
 // Box geom helper for the rack: centre and half sizes in the rack frame.
-void RackBox(XMLElement* body, const std::string& name, const Eigen::Vector3d& centre,
-             const Eigen::Vector3d& half, const RackConfig& rk) {
-  Add(body, "geom",
-      {{"name", name}, {"type", "box"}, {"pos", Vec(centre)}, {"size", Vec(half)},
-       {"material", "rack_wood"}, {"friction", Num(rk.friction) + " 0.005 0.0001"},
-       {"contype", std::to_string(kEnvContype)}, {"conaffinity", std::to_string(kEnvConaffinity)},
-       {"group", "0"}});
+XMLElement* RackBox(XMLElement* body, const std::string& name, const Eigen::Vector3d& centre,
+                    const Eigen::Vector3d& half, const RackConfig& rk) {
+  return Add(body, "geom",
+             {{"name", name}, {"type", "box"}, {"pos", Vec(centre)}, {"size", Vec(half)},
+              {"material", "rack_wood"}, {"friction", Num(rk.friction) + " 0.005 0.0001"},
+              {"contype", std::to_string(kEnvContype)},
+              {"conaffinity", std::to_string(kEnvConaffinity)}, {"group", "0"}});
 }
 
 }  // namespace
@@ -365,8 +368,12 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   for (int r = 0; r <= rk.rows; ++r) {
     // Board r's top surface is the floor of bin row r (r == rows: the roof).
     const double z_top = rk.bottom + r * pitch;
-    RackBox(rack, "rack_shelf" + std::to_string(r), {depth / 2, 0, z_top - t / 2},
-            {depth / 2, total_w / 2, t / 2}, rk);
+    XMLElement* board = RackBox(rack, "rack_shelf" + std::to_string(r),
+                                {depth / 2, 0, z_top - t / 2}, {depth / 2, total_w / 2, t / 2}, rk);
+    if (r == rk.target_row) {
+      board->SetAttribute("contype", kTargetBoardContype);
+      board->SetAttribute("conaffinity", kTargetBoardConaffinity);
+    }
     if (r < rk.rows && rk.lip > 0)
       RackBox(rack, "rack_lip" + std::to_string(r), {-t / 2, 0, z_top + rk.lip / 2},
               {t / 2, total_w / 2, rk.lip / 2}, rk);

@@ -70,6 +70,12 @@ TEST(CameraInfoTest, RoundTripIsExact) {
   EXPECT_EQ(back.fy, k.fy);
   EXPECT_EQ(back.cx, k.cx);
   EXPECT_EQ(back.cy, k.cy);
+  // Names that YAML would otherwise read as null, a number or a map survive too.
+  for (const std::string odd : {"", "null", "~", "123", "a: b", "x # y"}) {
+    WriteCameraInfoYaml(dir / "odd.yaml", k, odd);
+    ReadCameraInfoYaml(dir / "odd.yaml", &name);
+    EXPECT_EQ(name, odd);
+  }
 }
 
 TEST(CameraInfoTest, ReadsRosFile) {

@@ -130,6 +130,14 @@ TEST(DepthNoiseTest, SameSeedSameImageOtherSeedDiffers) {
   EXPECT_TRUE(BitIdentical(a, b));
   EXPECT_FALSE(BitIdentical(a, c));
   EXPECT_FALSE(BitIdentical(a, ideal));
+  // The caller's generator advances by four draws, whatever the image.
+  for (const cv::Mat& scene : {ideal, Constant(1.0)}) {
+    cv::Mat depth = scene.clone();
+    std::mt19937_64 rng(7), expected(7);
+    ApplyDepthNoise(DepthNoiseProfile::kKinectV1, {}, kK, rgb, depth, rng);
+    expected.discard(4);
+    EXPECT_EQ(rng, expected);
+  }
   // Seeds differ in values, not only in a few pixels.
   int differing = 0;
   for (int i = 0; i < static_cast<int>(a.total()); ++i) {

@@ -214,9 +214,9 @@ void Simulate(const mjModel* m, mjData* d, Rg2Controller& rg2, const Rg2Probe& p
 
 // --- Standalone models -----------------------------------------------------------------
 
-class ModelsTest : public MujocoTest {};
+class ArmGripperModels : public MujocoTest {};
 
-TEST_F(ModelsTest, Ur10AndRg2LoadStandaloneWithoutWarnings) {
+TEST_F(ArmGripperModels, Ur10AndRg2LoadStandaloneWithoutWarnings) {
   for (const char* file : {"models/ur10.xml", "models/rg2.xml"}) {
     SCOPED_TRACE(file);
     ModelPtr m = LoadFile(testing::RepoPath(file).string());
@@ -243,7 +243,7 @@ TEST_F(ModelsTest, Ur10AndRg2LoadStandaloneWithoutWarnings) {
 }
 
 // The flange site follows the product of the DH link transforms exactly.
-TEST_F(ModelsTest, Ur10FlangeFollowsTheDhTable) {
+TEST_F(ArmGripperModels, Ur10FlangeFollowsTheDhTable) {
   ModelPtr m = LoadFile(testing::RepoPath("models/ur10.xml").string());
   ASSERT_TRUE(m);
   DataPtr d(mj_makeData(m.get()));
@@ -270,8 +270,9 @@ TEST_F(ModelsTest, Ur10FlangeFollowsTheDhTable) {
 }
 
 // With the feed-forward the model's header asks for (bias + damping * qd_ref + M qdd_ref), the
-// position servos hold a pose and track a brisk motion tightly.
-TEST_F(ModelsTest, Ur10ServosTrackWithFeedForward) {
+// position servos hold a pose, track a brisk motion tightly, and stay stiff against a payload
+// the feed-forward does not know about.
+TEST_F(ArmGripperModels, Ur10ServosTrackWithFeedForward) {
   ModelPtr m = LoadFile(testing::RepoPath("models/ur10.xml").string());
   ASSERT_TRUE(m);
   m->opt.timestep = 0.002;
@@ -280,37 +281,53 @@ TEST_F(ModelsTest, Ur10ServosTrackWithFeedForward) {
   ASSERT_EQ(n, 6);
   const std::array<double, 6> q0 = {0.3, -1.2, 1.6, -1.9, -1.57, 0.4};
   for (int i = 0; i < n; ++i) d->qpos[i] = q0[i];
-  // q_ref = q0 + A (1 - cos w t): peak speed A w = 0.9 rad/s, peak acceleration 2.7 rad/s^2.
-  const double amplitude = 0.3, omega = 3.0, hold = 1.0;
   std::vector<mjtNum> qdd(n), mqdd(n);
-  double hold_error = 0, track_error = 0;
-  while (d->time < hold + 2.0) {
-    const double t = std::max(0.0, d->time - hold);
-    const double q_off = d->time < hold ? 0 : amplitude * (1 - std::cos(omega * t));
-    const double qd_ref = d->time < hold ? 0 : amplitude * omega * std::sin(omega * t);
-    const double qdd_ref = d->time < hold ? 0 : amplitude * omega * omega * std::cos(omega * t);
-    mj_step1(m.get(), d.get());
-    std::fill(qdd.begin(), qdd.end(), qdd_ref);
-    mj_mulM(m.get(), d.get(), mqdd.data(), qdd.data());
-    for (int i = 0; i < n; ++i) {
-      const double err = std::abs(d->qpos[i] - (q0[i] + q_off));
-      (d->time < hold ? hold_error : track_error) =
-          std::max(d->time < hold ? hold_error : track_error, err);
-      d->ctrl[i] = q0[i] + q_off;
-      d->qfrc_applied[i] = d->qfrc_bias[i] + m->dof_damping[i] * qd_ref + mqdd[i];
+  // Runs `seconds` along q0 + offset(t), returning the largest joint error.
+  const auto run = [&](double seconds, auto offset, auto rate, auto accel) {
+    double max_error = 0;
+    const double t0 = d->time;
+    while (d->time - t0 < seconds) {
+      const double t = d->time - t0;
+      mj_step1(m.get(), d.get());
+      std::fill(qdd.begin(), qdd.end(), accel(t));
+      mj_mulM(m.get(), d.get(), mqdd.data(), qdd.data());
+      for (int i = 0; i < n; ++i) {
+        max_error = std::max(max_error, std::abs(d->qpos[i] - (q0[i] + offset(t))));
+        d->ctrl[i] = q0[i] + offset(t);
+        d->qfrc_applied[i] = d->qfrc_bias[i] + m->dof_damping[i] * rate(t) + mqdd[i];
+      }
+      mj_step2(m.get(), d.get());
     }
-    mj_step2(m.get(), d.get());
-  }
-  std::printf("[ur10] max joint error: holding %.2e rad, tracking 0.9 rad/s %.2e rad\n",
-              hold_error, track_error);
+    return max_error;
+  };
+  const auto zero = [](double) { return 0.0; };
+  const double hold_error = run(1.0, zero, zero, zero);
+  // q_ref = q0 + A (1 - cos w t) on every joint: peak 0.9 rad/s and 2.7 rad/s^2.
+  const double a = 0.3, w = 3.0;
+  const double track_error = run(
+      2 * 3.14159265358979 / w, [&](double t) { return a * (1 - std::cos(w * t)); },
+      [&](double t) { return a * w * std::sin(w * t); },
+      [&](double t) { return a * w * w * std::cos(w * t); });
+  run(0.5, zero, zero, zero);
+  // 0.5 kg hanging on the flange that the feed-forward ignores.
+  const int site = Id(m.get(), mjOBJ_SITE, "flange_site");
+  const Eigen::Vector3d p_before = Vec(d->site_xpos + 3 * site);
+  d->xfrc_applied[6 * Id(m.get(), mjOBJ_BODY, "wrist_3_link") + 2] = -0.5 * 9.81;
+  run(1.0, zero, zero, zero);
+  const double sag = (Vec(d->site_xpos + 3 * site) - p_before).norm();
+  std::printf("[ur10] max joint error: holding %.2e rad, tracking 0.9 rad/s %.2e rad; "
+              "flange sag under an unmodelled 0.5 kg %.3f mm\n",
+              hold_error, track_error, sag * 1e3);
   EXPECT_LT(hold_error, 1e-4);
   EXPECT_LT(track_error, 2e-3);
+  EXPECT_LT(sag, 0.001);
+  for (int i = 0; i < mjNWARNING; ++i) EXPECT_EQ(d->warning[i].number, 0) << "warning " << i;
 }
 
 // The gripper spliced into the arm's flange: the files merge without name clashes, the TCP
 // lies Rg2TcpDepth along the flange's z, robot parts never touch each other whatever the pose
 // (the collision bits), only the world; and the arm holds a pose while the gripper moves.
-TEST_F(ModelsTest, Ur10WithRg2MergesAndNeverSelfCollides) {
+TEST_F(ArmGripperModels, Ur10WithRg2MergesAndNeverSelfCollides) {
   tinyxml2::XMLDocument doc;
   const std::string path = testing::RepoPath("models/ur10.xml").string();
   ASSERT_EQ(doc.LoadFile(path.c_str()), tinyxml2::XML_SUCCESS);
@@ -368,6 +385,8 @@ TEST_F(ModelsTest, Ur10WithRg2MergesAndNeverSelfCollides) {
     mj_step2(m.get(), d.get());
     for (int i = 0; i < 6; ++i) error = std::max(error, std::abs(d->qpos[i] - q0[i]));
   }
+  std::printf("[ur10 + rg2] max joint error holding a pose while the gripper moves: %.2e rad\n",
+              error);
   EXPECT_LT(error, 1e-3);
   EXPECT_NEAR(rg2.Opening(d.get()), 0.08, 0.001);
   EXPECT_FALSE(rg2.Busy());
@@ -375,9 +394,9 @@ TEST_F(ModelsTest, Ur10WithRg2MergesAndNeverSelfCollides) {
 
 // --- RG2 geometry ------------------------------------------------------------------------
 
-class Rg2Test : public MujocoTest {};
+class Rg2Gripper : public MujocoTest {};
 
-TEST_F(Rg2Test, ClosedFormGeometry) {
+TEST_F(Rg2Gripper, ClosedFormGeometry) {
   EXPECT_NEAR(Rg2OpeningFromAngle(-kRg2MaxHingeAngle), 0.0, 1e-12);
   EXPECT_NEAR(Rg2OpeningFromAngle(kRg2MaxHingeAngle), kRg2MaxOpening, 1e-12);
   for (double o : {0.0, 0.01, 0.055, 0.08, 0.11}) {
@@ -392,7 +411,7 @@ TEST_F(Rg2Test, ClosedFormGeometry) {
 
 // Full stroke in simulation, the closed-form TCP depth against the pad sites, and no grip
 // detected when closing on nothing.
-TEST_F(Rg2Test, StrokeAndTcpDepthMatchTheModel) {
+TEST_F(Rg2Gripper, StrokeAndTcpDepthMatchTheModel) {
   ModelPtr m = LoadString(Rg2Scene("", 0.002));
   ASSERT_TRUE(m);
   DataPtr d(mj_makeData(m.get()));
@@ -402,6 +421,8 @@ TEST_F(Rg2Test, StrokeAndTcpDepthMatchTheModel) {
 
   rg2.Command(kRg2MaxOpening, 20);
   Simulate(m.get(), d.get(), rg2, probe, 1.5, still);
+  std::printf("[rg2] fully open: %.3f mm between the pad sites\n",
+              probe.SiteOpening(d.get()) * 1e3);
   EXPECT_FALSE(rg2.Busy());
   EXPECT_NEAR(probe.SiteOpening(d.get()), 0.110, 0.001);
   EXPECT_NEAR(rg2.Opening(d.get()), 0.110, 0.001);
@@ -410,6 +431,8 @@ TEST_F(Rg2Test, StrokeAndTcpDepthMatchTheModel) {
   Simulate(m.get(), d.get(), rg2, probe, 0.05, still);
   EXPECT_TRUE(rg2.Busy());
   Simulate(m.get(), d.get(), rg2, probe, 1.5, still);
+  std::printf("[rg2] closed on nothing: %.3f mm between the pad sites, grip detected %d\n",
+              probe.SiteOpening(d.get()) * 1e3, rg2.GripDetected());
   EXPECT_NEAR(probe.SiteOpening(d.get()), 0.0, 0.001);
   EXPECT_FALSE(rg2.GripDetected()) << "closed on nothing";
   EXPECT_FALSE(rg2.Busy());
@@ -558,9 +581,9 @@ GraspResult Grasp(const GraspCase& c) {
   return r;
 }
 
-class Rg2GraspTest : public MujocoTest, public ::testing::WithParamInterface<GraspCase> {};
+class Rg2Grasp : public MujocoTest, public ::testing::WithParamInterface<GraspCase> {};
 
-TEST_P(Rg2GraspTest, LiftsAndHoldsWithoutSlip) {
+TEST_P(Rg2Grasp, LiftsAndHoldsWithoutSlip) {
   const GraspCase& c = GetParam();
   const GraspResult r = Grasp(c);
   std::printf("[rg2 grasp] %-14s %4.0f N dt %.0f ms: grip %d after %.3f s, opening %.2f mm "
@@ -568,7 +591,8 @@ TEST_P(Rg2GraspTest, LiftsAndHoldsWithoutSlip) {
               "creep %.3f mm/s, rise %.2f / %.2f mm, pad force %.1f N, tilt %.4f deg\n",
               c.name, c.force, c.timestep * 1e3, r.grip_detected, r.grip_time, r.opening * 1e3,
               r.site_opening * 1e3, c.width * 1e3, r.slip_hold * 1e3, r.slip_total * 1e3,
-              r.jitter_rms * 1e3, r.creep * 1e3, r.rise * 1e3, r.mount_rise * 1e3, r.pad_force, r.tilt_deg);
+              r.jitter_rms * 1e3, r.creep * 1e3, r.rise * 1e3, r.mount_rise * 1e3, r.pad_force,
+              r.tilt_deg);
   EXPECT_TRUE(r.grip_detected);
   EXPECT_TRUE(r.grip_at_end);
   EXPECT_NEAR(r.opening, c.width, 0.002);
@@ -582,7 +606,7 @@ TEST_P(Rg2GraspTest, LiftsAndHoldsWithoutSlip) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Objects, Rg2GraspTest,
+    Objects, Rg2Grasp,
     ::testing::Values(
         GraspCase{"box_500g", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"0.5\"", 0.06, 0.10,
                   20, 0.002},
@@ -605,7 +629,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The friction is real: 2 x 3 N x 1.3 cannot carry a 2 kg box, which slides out of the pads,
 // and the gripper then reports no grip.
-TEST_F(Rg2Test, TooWeakGripLosesAHeavyBox) {
+TEST_F(Rg2Gripper, TooWeakGripLosesAHeavyBox) {
   const GraspResult r =
       Grasp({"box_2kg", "type=\"box\" size=\"0.03 0.03 0.05\" mass=\"2\"", 0.06, 0.10, 3, 0.002});
   std::printf("[rg2 grasp] box_2kg 3 N: grip %d, rise %.1f mm of %.1f, grip at end %d\n",

@@ -1,0 +1,86 @@
+// Figures for the closing notes, not pass/fail tests: the time to render one frame (colour,
+// depth and mask) of the cluttered bin from the wrist camera, one mj_step of that scene,
+// the Kinect v1 depth noise, and the whole settle of a dropped scene.
+//
+//   build/tests/pickbench_benchmarks                         # all
+//   LP_NUM_THREADS=1 build/tests/pickbench_benchmarks --benchmark_filter=Render
+#include <benchmark/benchmark.h>
+
+#include "pipeline/random.h"
+#include "sim/depth_noise.h"
+#include "sim/renderer.h"
+#include "sim/scene.h"
+#include "sim/sim_state.h"
+#include "tests/test_data.h"
+
+namespace pb {
+namespace {
+
+struct Clutter {
+  std::shared_ptr<const SimScene> scene;
+  std::unique_ptr<SimState> state;
+  Clutter() {
+    scene = SimScene::Build(LoadScenario(testing::RepoPath("scenarios/clutter.yaml")));
+    state = std::make_unique<SimState>(scene);
+    PlaceAndSettle(*state, scene->scenario().seed);
+  }
+};
+
+Clutter& SettledClutter() {
+  static Clutter c;
+  return c;
+}
+
+void BM_RenderRgbDepthMask(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  Renderer renderer(*c.scene);
+  std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
+  const auto lights = VaryLights(c.scene->scenario(), rng);
+  for (auto _ : st) {
+    RgbdFrame f = renderer.Render(*c.state, c.scene->wrist_camera_id(), lights);
+    benchmark::DoNotOptimize(f.depth.data);
+  }
+  st.counters["px"] = 640 * 480;
+}
+BENCHMARK(BM_RenderRgbDepthMask)->Unit(benchmark::kMillisecond);
+
+void BM_KinectNoise(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  Renderer renderer(*c.scene);
+  std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
+  const RgbdFrame f = renderer.Render(*c.state, c.scene->wrist_camera_id(), VaryLights(c.scene->scenario(), rng));
+  std::mt19937_64 noise = DeriveRng(1, RngStream::kDepthNoise);
+  for (auto _ : st) {
+    cv::Mat depth = f.depth.clone();
+    ApplyDepthNoise(DepthNoiseProfile::kKinectV1, KinectV1NoiseConfig{}, f.intrinsics, f.rgb, depth, noise);
+    benchmark::DoNotOptimize(depth.data);
+  }
+}
+BENCHMARK(BM_KinectNoise)->Unit(benchmark::kMillisecond);
+
+void BM_MjStepClutter(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  for (auto _ : st) c.state->Step(1);
+  st.counters["nbody"] = c.scene->model()->nbody;
+  st.counters["ncon"] = c.state->data()->ncon;
+}
+BENCHMARK(BM_MjStepClutter)->Unit(benchmark::kMicrosecond);
+
+void BM_DropAndSettleClutter(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  SimState state(c.scene);
+  std::uint64_t seed = 100;
+  double sim_time = 0;
+  for (auto _ : st) {
+    const SettleReport r = PlaceAndSettle(state, seed++);
+    sim_time += state.time();
+    benchmark::DoNotOptimize(r.settle_time);
+  }
+  st.counters["sim_s"] = benchmark::Counter(sim_time, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_DropAndSettleClutter)->Unit(benchmark::kMillisecond)->Iterations(5);
+
+}  // namespace
+}  // namespace pb
+
+BENCHMARK_MAIN();
