@@ -6,7 +6,7 @@ description: five mixed objects dropped into the bin, random target
 seed: 42
 camera:
   noise: kinect_v1
-  fixed: {xyz: [0.30, -1.30, 1.50], rpy: [-1.943, 0.0, -0.400]}   # overview from the side
+  fixed: {xyz: [-0.50, -1.60, 1.80], rpy: [-2.010, 0.0, -0.581]}   # overview from the side
 placement:
   mode: drop
 light_variation: {intensity: 0.15, position: 0.15}

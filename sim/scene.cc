@@ -243,6 +243,8 @@ void InstallMujocoHandlers() {
 
 int MujocoWarningCount() { return g_warning_count.load(); }
 
+void ResetMujocoWarningCountForTest(int count) { g_warning_count = count; }
+
 SimScene::~SimScene() {
   if (model_) mj_deleteModel(model_);
 }

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/check.h"
 #include "sim/scenario.h"
 
 namespace pb {
@@ -102,5 +103,7 @@ class SimScene {
 void InstallMujocoHandlers();
 // Number of MuJoCo warnings seen by this process since start (tests fail on any).
 int MujocoWarningCount();
+// Sets the count back (only the test of the handler itself needs this).
+void ResetMujocoWarningCountForTest(int count);
 
 }  // namespace pb

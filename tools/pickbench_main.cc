@@ -11,6 +11,7 @@
 
 #include "pipeline/camera_info.h"
 #include "pipeline/check.h"
+#include "pipeline/frame_preview.h"
 #include "pipeline/image_io.h"
 #include "pipeline/point_cloud.h"
 #include "pipeline/random.h"
@@ -72,6 +73,8 @@ int RunRender(const RenderOptions& opt) {
   frame.instance_mask.convertTo(mask8, CV_8U);
   if (!cv::imwrite((out / "mask.png").string(), mask8))
     throw InputError((out / "mask.png").string() + ": cannot write");
+  if (!cv::imwrite((out / "preview.png").string(), MakeFramePreview(frame)))
+    throw InputError((out / "preview.png").string() + ": cannot write");
   auto cloud = ToOrganizedCloud(frame, CloudFrame::kCamera);
   // The PCD viewpoint carries the camera pose in the base frame.
   cloud->sensor_origin_ = Eigen::Vector4f(frame.X_BC.translation().x(), frame.X_BC.translation().y(),
