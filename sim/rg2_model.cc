@@ -10,9 +10,6 @@
 namespace pb {
 namespace {
 
-// Opening at theta = 0 (links parallel to z).
-constexpr double kMidOpening = 2 * (kRg2PivotY - kRg2PadInset);
-
 int Id(const mjModel* m, mjtObj type, const char* name) {
   const int id = mj_name2id(m, type, name);
   if (id < 0) {
@@ -25,23 +22,6 @@ int Id(const mjModel* m, mjtObj type, const char* name) {
 }
 
 }  // namespace
-
-double Rg2OpeningFromAngle(double hinge_rad) {
-  PB_CHECK(std::isfinite(hinge_rad), "hinge_rad = " << hinge_rad);
-  return kMidOpening + 2 * kRg2LinkLength * std::sin(hinge_rad);
-}
-
-double Rg2AngleFromOpening(double opening_m) {
-  PB_CHECK(opening_m >= -1e-6 && opening_m <= kRg2MaxOpening + 1e-6,
-           "opening_m = " << opening_m << " outside [0, " << kRg2MaxOpening << "]");
-  const double s = (opening_m - kMidOpening) / (2 * kRg2LinkLength);
-  return std::asin(std::clamp(s, -1.0, 1.0));
-}
-
-double Rg2TcpDepth(double opening_m) {
-  return kRg2PivotDepth + kRg2LinkLength * std::cos(Rg2AngleFromOpening(opening_m)) +
-         kRg2PadBelowLinkEnd;
-}
 
 Rg2Controller::Rg2Controller(const mjModel* m, Rg2ControllerConfig cfg) : config(cfg) {
   PB_CHECK(m != nullptr, "null mjModel");
