@@ -74,6 +74,8 @@ TEST(Render, DepthIsMetric) {
     }
   EXPECT_GT(n, 2000);
   EXPECT_LT(worst, 1e-3) << "depth of the slab's top face off by " << worst << " m";
+  RecordProperty("worst_depth_error_m", std::to_string(worst));
+  std::printf("worst depth error on the face: %.3g m over %d px\n", worst, n);
   // The floor around the slab is 0.25 m away.
   const float floor_depth = r.frame.depth.at<float>(5, 5);
   EXPECT_NEAR(floor_depth, 0.25, 1e-3);
@@ -169,6 +171,30 @@ TEST(Render, SettledRandomSceneIsInsideTheBinAndAtRest) {
       for (const auto& p : o.hull_points) ASSERT_TRUE(scene->bin().Contains(X * p, 0.006)) << o.name;
     }
   }
+}
+
+}  // namespace
+}  // namespace pb
+
+namespace pb {
+namespace {
+
+// The scenario sets the lights and the seed varies them: brighter lights give a brighter
+// image, and with light_variation two seeds light the same scene differently.
+TEST(Render, LightsFollowTheScenarioAndTheSeed) {
+  Scenario s = LoadScenario(testing::RepoPath("scenarios/single_box.yaml"));
+  auto mean_of = [](const cv::Mat& rgb) { return cv::mean(rgb)[0] + cv::mean(rgb)[1] + cv::mean(rgb)[2]; };
+  for (auto& l : s.lights) l.diffuse = 0.2;
+  const double dim = mean_of(RenderScenario(s, 1, false).frame.rgb);
+  for (auto& l : s.lights) l.diffuse = 0.9;
+  const double bright = mean_of(RenderScenario(s, 1, false).frame.rgb);
+  EXPECT_GT(bright, dim * 1.3);
+  s.light_variation.intensity = 0.5;
+  s.light_variation.position = 0.3;
+  const Rendered a = RenderScenario(s, 1, false), b = RenderScenario(s, 2, false);
+  // Same objects, same poses (explicit placement), different light.
+  EXPECT_NE(mean_of(a.frame.rgb), mean_of(b.frame.rgb));
+  EXPECT_EQ(cv::countNonZero(a.frame.instance_mask != b.frame.instance_mask), 0);
 }
 
 }  // namespace
