@@ -1,7 +1,9 @@
-# One upright cylinder (a can) in the bin, placed explicitly.
+# One cylinder (a can) dropped into the bin at a random position and orientation.
 name: single_cylinder
-description: a single can standing upright near the centre of the bin
+description: a single can, dropped and settled
 seed: 1
+placement: {mode: drop}
+light_variation: {intensity: 0.15, position: 0.15}
 objects:
   - name: green_can
     shape: cylinder
@@ -9,5 +11,4 @@ objects:
     height: 0.12                  # m
     mass: 0.35
     color: [0.10, 0.60, 0.25]
-    pose: {xyz: [0.02, 0.03, 0.06], rpy: [0, 0, 0]}
 target: green_can

@@ -30,7 +30,14 @@ void SimState::TeleportArm(const ArmJoints& q) {
     data_->ctrl[scene_->arm_actuator()[j]] = q[j];
   }
   arm_target_ = q;
+  arm_target_velocity_.setZero();
   mj_forward(m, data_);
+}
+
+ArmJoints SimState::ArmVelocities() const {
+  ArmJoints qd;
+  for (int j = 0; j < 6; ++j) qd[j] = data_->qvel[scene_->arm_dof_adr()[j]];
+  return qd;
 }
 
 ArmJoints SimState::ArmPositions() const {
@@ -58,10 +65,12 @@ void SimState::Step(int n) {
   const auto& dof = scene_->arm_dof_adr();
   for (int k = 0; k < n; ++k) {
     // The UR controller compensates gravity and Coriolis itself; the position servo only
-    // corrects tracking errors. qfrc_bias is from the previous step (one step of lag).
+    // corrects tracking errors, and the set-point velocity is fed forward through the joint
+    // damping (the servo's D term). qfrc_bias is from the previous step (one step of lag).
     for (int j = 0; j < 6; ++j) {
       data_->ctrl[act[j]] = arm_target_[j];
-      data_->qfrc_applied[dof[j]] = data_->qfrc_bias[dof[j]];
+      data_->qfrc_applied[dof[j]] =
+          data_->qfrc_bias[dof[j]] + m->dof_damping[dof[j]] * arm_target_velocity_[j];
     }
     gripper_.Step(m, data_);
     mj_step(m, data_);

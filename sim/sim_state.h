@@ -30,8 +30,15 @@ class SimState {
 
   // Puts the arm at q at rest (positions, targets), and recomputes kinematics.
   void TeleportArm(const ArmJoints& q);
-  void SetArmTarget(const ArmJoints& q) { arm_target_ = q; }
+  // Servo set-point: position and the velocity it moves with (rad/s, feed-forward through
+  // the joint damping, so that a moving joint does not lag).
+  void SetArmTarget(const ArmJoints& q, const ArmJoints& qd = ArmJoints::Zero()) {
+    arm_target_ = q;
+    arm_target_velocity_ = qd;
+  }
+  const ArmJoints& arm_target() const { return arm_target_; }
   ArmJoints ArmPositions() const;
+  ArmJoints ArmVelocities() const;
 
   // Advances n physics steps with the arm servoing to its target. Throws
   // SimUnstableError when the state becomes non-finite or MuJoCo reports instability.
@@ -54,6 +61,7 @@ class SimState {
   std::shared_ptr<const SimScene> scene_;
   mjData* data_ = nullptr;
   ArmJoints arm_target_ = ArmJoints::Zero();
+  ArmJoints arm_target_velocity_ = ArmJoints::Zero();
   Rg2Controller gripper_;
 };
 

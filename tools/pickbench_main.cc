@@ -20,7 +20,9 @@
 #include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/sim_state.h"
+#include "sim/trial.h"
 #include "sim/truth.h"
+#include "pipeline/handle_overlay.h"
 #include <pcl/io/pcd_io.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -105,6 +107,74 @@ int RunRender(const RenderOptions& opt) {
   return kExitOk;
 }
 
+struct PickOptions {
+  std::filesystem::path scenario;
+  std::optional<unsigned long long> seed;
+  std::string planner = "oracle";
+  std::string noise;
+  int trials = 1;
+  std::filesystem::path out;
+  // PickConfig overrides.
+  std::optional<double> grip_force, lift_height, hold_time, pregrasp_offset, speed_scale;
+};
+
+void WriteTrialImages(const TrialResult& r, const std::filesystem::path& dir) {
+  if (r.frame.rgb.empty()) return;
+  std::filesystem::create_directories(dir);
+  WriteRgbPng(dir / "rgb.png", r.frame.rgb);
+  WriteDepthPng16(dir / "depth.png", r.frame.depth);
+  cv::Mat img = r.frame.rgb;
+  if (r.handle)
+    img = DrawHandle(r.frame, *r.handle, GripperSpec{}, r.outcome + " (" + ToString(r.handle->shape) + ")",
+                     r.outcome == "success" ? cv::Scalar(40, 220, 40) : cv::Scalar(230, 40, 40));
+  WriteRgbPng(dir / "handle.png", img);
+}
+
+// One trial (trial.json, images) or, with --trials N, N seeded trials (seed, seed+1, ...)
+// appended to trials.jsonl with a summary line. Exit 0 when every trial succeeded, else 1.
+int RunPick(const PickOptions& opt) {
+  const Scenario sc = LoadScenario(opt.scenario);
+  if (opt.trials < 1) throw InputError("--trials must be >= 1");
+  TrialConfig cfg;
+  cfg.planner = opt.planner;
+  if (!opt.noise.empty()) cfg.noise = opt.noise;
+  if (opt.grip_force) cfg.pick.grip_force = std::clamp(*opt.grip_force, kRg2MinForce, kRg2MaxForce);
+  if (opt.lift_height) cfg.pick.lift_height = *opt.lift_height;
+  if (opt.hold_time) cfg.pick.hold_time = *opt.hold_time;
+  if (opt.pregrasp_offset) cfg.pick.pregrasp_offset = *opt.pregrasp_offset;
+  if (opt.speed_scale) cfg.pick.joint_speed_scale = std::clamp(*opt.speed_scale, 0.05, 1.0);
+  auto scene = SimScene::Build(sc);
+  Renderer renderer(*scene);
+  std::filesystem::create_directories(opt.out);
+  const std::uint64_t seed0 = opt.seed ? *opt.seed : sc.seed;
+  int successes = 0;
+  double wall = 0, sim = 0;
+  std::ofstream jsonl;
+  if (opt.trials > 1) jsonl.open(opt.out / "trials.jsonl", std::ios::app);
+  for (int i = 0; i < opt.trials; ++i) {
+    const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
+    const TrialResult r = RunTrial(scene, seed, cfg, renderer, i);
+    successes += r.outcome == "success";
+    wall += r.total_wall_s;
+    sim += r.sim_time_s;
+    if (opt.trials == 1) {
+      std::ofstream(opt.out / "trial.json") << r.ToJson().dump(2) << "\n";
+      WriteTrialImages(r, opt.out);
+    } else {
+      jsonl << r.ToJson().dump() << "\n" << std::flush;
+      if (r.outcome != "success") WriteTrialImages(r, opt.out / ("trial_" + std::to_string(i)));
+    }
+    std::printf("trial %d seed %llu target %s (%s): %s%s%s\n", i, static_cast<unsigned long long>(seed),
+                r.target.c_str(), r.target_shape.c_str(), r.outcome.c_str(),
+                r.message.empty() ? "" : " - ", r.message.c_str());
+  }
+  std::printf("%s / %s: %d of %d trials succeeded (%.1f %%); %.2f s wall and %.1f s simulated per trial "
+              "(%.1fx real time)\n",
+              sc.name.c_str(), opt.planner.c_str(), successes, opt.trials, 100.0 * successes / opt.trials,
+              wall / opt.trials, sim / opt.trials, sim / std::max(wall, 1e-9));
+  return successes == opt.trials ? kExitOk : kExitFailure;
+}
+
 }  // namespace
 }  // namespace pb
 
@@ -119,6 +189,20 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"ideal", "kinect_v1"}));
   cmd->add_option("--camera", render.camera, "wrist | fixed")->check(CLI::IsMember({"wrist", "fixed"}));
   cmd->add_option("--out", render.out, "output directory")->required();
+  pb::PickOptions pick;
+  CLI::App* pick_cmd = app.add_subcommand("pick", "run pick trials: settle, capture, plan, execute, score");
+  pick_cmd->add_option("scenario", pick.scenario, "scenario YAML file")->required();
+  pick_cmd->add_option("--seed", pick.seed, "scene seed of the (first) trial (default: the scenario's)");
+  pick_cmd->add_option("--planner", pick.planner, "grasp planner")->check(CLI::IsMember({"oracle"}));
+  pick_cmd->add_option("--noise", pick.noise, "depth noise profile: ideal | kinect_v1")
+      ->check(CLI::IsMember({"ideal", "kinect_v1"}));
+  pick_cmd->add_option("--trials", pick.trials, "number of trials, seeds seed .. seed + N - 1")->check(CLI::Range(1, 100000));
+  pick_cmd->add_option("--grip-force", pick.grip_force, "N per pad (3-40)");
+  pick_cmd->add_option("--lift", pick.lift_height, "m, lift height");
+  pick_cmd->add_option("--hold", pick.hold_time, "s, hold time after the retreat");
+  pick_cmd->add_option("--pregrasp", pick.pregrasp_offset, "m, pre-grasp offset along the approach");
+  pick_cmd->add_option("--speed", pick.speed_scale, "fraction of the UR10 joint speeds (0.05-1)");
+  pick_cmd->add_option("--out", pick.out, "output directory")->required();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -127,6 +211,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (cmd->parsed()) return pb::RunRender(render);
+    if (pick_cmd->parsed()) return pb::RunPick(pick);
   } catch (const pb::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return pb::kExitBadInput;

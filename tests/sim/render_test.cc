@@ -182,7 +182,7 @@ namespace {
 // The scenario sets the lights and the seed varies them: brighter lights give a brighter
 // image, and with light_variation two seeds light the same scene differently.
 TEST(Render, LightsFollowTheScenarioAndTheSeed) {
-  Scenario s = LoadScenario(testing::RepoPath("scenarios/single_box.yaml"));
+  Scenario s = LoadScenario(testing::RepoPath("scenarios/upright_can.yaml"));
   auto mean_of = [](const cv::Mat& rgb) { return cv::mean(rgb)[0] + cv::mean(rgb)[1] + cv::mean(rgb)[2]; };
   for (auto& l : s.lights) l.diffuse = 0.2;
   const double dim = mean_of(RenderScenario(s, 1, false).frame.rgb);

@@ -32,7 +32,7 @@ std::string ParseError(const std::string& text) {
 }
 
 TEST(Scenario, ShippedScenariosLoad) {
-  for (const char* name : {"default", "single_box", "single_cylinder", "single_sphere", "clutter"}) {
+  for (const char* name : {"default", "single_box", "single_cylinder", "single_sphere", "clutter", "upright_can", "upright_box", "centred_ball"}) {
     const Scenario s = LoadScenario(testing::RepoPath(std::string("scenarios/") + name + ".yaml"));
     EXPECT_FALSE(s.objects.empty()) << name;
   }

@@ -1,0 +1,114 @@
+// The pick cycle in the simulator: the oracle picks each primitive, the RG2 holds a 0.5 kg
+// box through the lift and the 2 s hold, an unreachable handle is rejected without moving,
+// and a blow-up ends the trial as sim_unstable.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/oracle_planner.h"
+#include "sim/trial.h"
+#include "tests/test_data.h"
+
+namespace pb {
+namespace {
+
+std::shared_ptr<const SimScene> SceneOf(const std::string& name) {
+  return SimScene::Build(LoadScenario(testing::RepoPath("scenarios/" + name + ".yaml")));
+}
+
+// One seeded trial per shape, each object placed where the arm can reach it.
+TEST(Pick, OracleSucceedsOnEachPrimitive) {
+  for (const char* name : {"upright_box", "upright_can", "centred_ball"}) {
+    auto scene = SceneOf(name);
+    Renderer renderer(*scene);
+    const TrialResult r = RunTrial(scene, 1, TrialConfig{}, renderer);
+    EXPECT_EQ(r.outcome, "success") << name << ": " << r.stage << " " << r.message
+                                    << (r.rejections.empty() ? "" : " / " + r.rejections.front());
+    EXPECT_GE(r.final_rise, 0.05) << name;
+    EXPECT_TRUE(r.target_out_of_bin) << name;
+    ASSERT_TRUE(r.handle.has_value()) << name;
+    EXPECT_GT(r.execution_sim_s, 2.0) << name;  // includes the 2 s hold
+  }
+}
+
+TEST(Pick, Rg2HoldsHalfKiloBoxThroughLiftAndHold) {
+  Scenario s = LoadScenario(testing::RepoPath("scenarios/upright_box.yaml"));
+  s.objects[0].mass = 0.5;
+  auto scene = SimScene::Build(s);
+  Renderer renderer(*scene);
+  TrialConfig cfg;
+  cfg.pick.hold_time = 2.0;
+  const TrialResult r = RunTrial(scene, 2, cfg, renderer);
+  EXPECT_EQ(r.outcome, "success") << r.stage << " " << r.message;
+  EXPECT_TRUE(r.held_at_end);
+  // Held the whole time: the final rise is the highest rise (no sliding down).
+  EXPECT_NEAR(r.final_rise, r.lift_height, 0.003);
+}
+
+// A planner whose only handle is far out of reach.
+class FarAwayPlanner : public GraspPlanner {
+ public:
+  std::string name() const override { return "far_away"; }
+  PlanResult Plan(const RgbdFrame&, const std::string& target, const GripperSpec&, std::mt19937_64&) override {
+    PlanResult r;
+    GraspHandle h;
+    h.X_BT = ToolFrame({2.5, 0.0, 0.3}, {1, 0, 0}, {0, 1, 0});
+    h.width = 0.05;
+    h.target = target;
+    h.planner = name();
+    r.handles.push_back(h);
+    return r;
+  }
+};
+
+TEST(Pick, UnreachableHandleIsRejectedWithoutMoving) {
+  auto scene = SceneOf("upright_box");
+  Renderer renderer(*scene);
+  TrialConfig cfg;
+  cfg.make_planner = [](const SimState&) { return std::make_unique<FarAwayPlanner>(); };
+  const TrialResult r = RunTrial(scene, 1, cfg, renderer);
+  EXPECT_EQ(r.outcome, "unreachable") << r.message;
+  EXPECT_EQ(r.stage, "select");
+  ASSERT_EQ(r.rejections.size(), 1u);
+  EXPECT_NE(r.rejections[0].find("no IK"), std::string::npos) << r.rejections[0];
+  // Nothing moved after the observe pose: the box is where it settled.
+  for (const auto& [name, d] : r.displacement) EXPECT_LT(d, 1e-4) << name;
+  EXPECT_LT(r.final_rise, 1e-4);
+}
+
+// The oracle, but it plants a NaN in the simulation, as a broken model or controller would.
+class NanPlanter : public GraspPlanner {
+ public:
+  explicit NanPlanter(const SimState& s) : state_(const_cast<SimState&>(s)), oracle_(s) {}
+  std::string name() const override { return "nan_planter"; }
+  PlanResult Plan(const RgbdFrame& f, const std::string& target, const GripperSpec& g, std::mt19937_64& rng) override {
+    PlanResult r = oracle_.Plan(f, target, g, rng);
+    const auto& o = state_.scene().objects()[state_.scene().ObjectIndex(target)];
+    state_.data()->qvel[o.dof_adr] = std::nan("");
+    return r;
+  }
+
+ private:
+  SimState& state_;
+  OraclePlanner oracle_;
+};
+
+TEST(Pick, PlantedNanEndsAsSimUnstable) {
+  auto scene = SceneOf("upright_box");
+  Renderer renderer(*scene);
+  TrialConfig cfg;
+  cfg.make_planner = [](const SimState& s) { return std::make_unique<NanPlanter>(s); };
+  const int warnings = MujocoWarningCount();
+  const TrialResult r = RunTrial(scene, 1, cfg, renderer);
+  // MuJoCo warns about the NaN it found; that warning is expected here.
+  EXPECT_GT(MujocoWarningCount(), warnings);
+  ResetMujocoWarningCountForTest(warnings);
+  EXPECT_EQ(r.outcome, "sim_unstable") << r.message;
+  EXPECT_FALSE(r.message.empty());
+  // And the next trial on the same scene runs normally.
+  const TrialResult next = RunTrial(scene, 1, TrialConfig{}, renderer);
+  EXPECT_EQ(next.outcome, "success") << next.message;
+}
+
+}  // namespace
+}  // namespace pb
