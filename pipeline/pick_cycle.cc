@@ -1,6 +1,8 @@
 #include "pipeline/pick_cycle.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 #include "pipeline/check.h"
@@ -82,74 +84,102 @@ HandlePlan PlanHandle(const GraspHandle& h, const Ur10Joints& q_now, const PickC
   X_BF_entry.translation() += std::max(0.0, entry_z - pre_tcp_N.z()) * cell.X_BN.linear().col(2);
   Eigen::Isometry3d X_BF_stage = X_BF_entry;
   X_BF_stage.translation() -= cfg.staging_distance * x_bin;
-  const auto q_stage = Ur10IkNearest(X_BF_stage, q_now);
-  if (!q_stage) {
+  // Every IK branch of the staging pose, nearest first: the nearest one may put the wrist
+  // under the tool where the bin's lip is, another clear above it.
+  std::vector<Ur10Joints> branches;
+  for (Ur10Joints q : Ur10IkAll(X_BF_stage)) {
+    for (int j = 0; j < 6; ++j) {
+      // The 2 pi equivalent nearest the current configuration, within the limits.
+      while (q[j] - q_now[j] > M_PI && q[j] - 2 * M_PI >= -kUr10JointPositionLimit) q[j] -= 2 * M_PI;
+      while (q_now[j] - q[j] > M_PI && q[j] + 2 * M_PI <= kUr10JointPositionLimit) q[j] += 2 * M_PI;
+    }
+    branches.push_back(q);
+  }
+  if (branches.empty()) {
     p.reason = "pre-grasp has no IK solution (staging pose)";
     return p;
   }
-  const TrajectoryLimits jl = JointLimitsFor(cfg);
-  p.to_pregrasp = PlanJointMove(q_now, *q_stage, jl);
-  if (auto c = CollisionAlong(p.to_pregrasp, p.opening, cell, cfg, "move to staging"); !c.empty()) {
-    p.reason = c;
-    return p;
-  }
-  for (const Eigen::Isometry3d* goal : std::initializer_list<const Eigen::Isometry3d*>{&X_BF_entry, &X_BF_pre}) {
-    CartesianPlan in = PlanCartesianLine(p.to_pregrasp.end(), *goal, jl, LineLimits(cfg.lift_speed));
-    if (!in.ok) {
-      p.reason = "to pre-grasp: " + in.reason;
-      return p;
-    }
-    if (auto c = CollisionAlong(in.trajectory, p.opening, cell, cfg, "to pre-grasp"); !c.empty()) {
+  const Ur10Joints w = Ur10DefaultIkWeights();
+  std::sort(branches.begin(), branches.end(), [&](const Ur10Joints& a, const Ur10Joints& b) {
+    return (w.cwiseProduct(a - q_now)).squaredNorm() < (w.cwiseProduct(b - q_now)).squaredNorm();
+  });
+  const HandlePlan base = p;
+  auto plan_from = [&](const Ur10Joints& q_stage) -> HandlePlan {
+    HandlePlan p = base;
+    const TrajectoryLimits jl = JointLimitsFor(cfg);
+    p.to_pregrasp = PlanJointMove(q_now, q_stage, jl);
+    if (auto c = CollisionAlong(p.to_pregrasp, p.opening, cell, cfg, "move to staging"); !c.empty()) {
       p.reason = c;
       return p;
     }
-    p.to_pregrasp.Append(in.trajectory);
-  }
-  const Ur10Joints q_pre_v = p.to_pregrasp.end();
-  const Ur10Joints* q_pre = &q_pre_v;
-  CartesianPlan approach = PlanCartesianLine(*q_pre, X_BF, jl, LineLimits(cfg.approach_speed));
-  if (!approach.ok) {
-    p.reason = "approach: " + approach.reason;
+    for (const Eigen::Isometry3d* goal : std::initializer_list<const Eigen::Isometry3d*>{&X_BF_entry, &X_BF_pre}) {
+      CartesianPlan in = PlanCartesianLine(p.to_pregrasp.end(), *goal, jl, LineLimits(cfg.lift_speed));
+      if (!in.ok) {
+        p.reason = "to pre-grasp: " + in.reason;
+        return p;
+      }
+      if (auto c = CollisionAlong(in.trajectory, p.opening, cell, cfg, "to pre-grasp"); !c.empty()) {
+        p.reason = c;
+        return p;
+      }
+      p.to_pregrasp.Append(in.trajectory);
+    }
+    const Ur10Joints q_pre_v = p.to_pregrasp.end();
+    const Ur10Joints* q_pre = &q_pre_v;
+    CartesianPlan approach = PlanCartesianLine(*q_pre, X_BF, jl, LineLimits(cfg.approach_speed));
+    if (!approach.ok) {
+      p.reason = "approach: " + approach.reason;
+      return p;
+    }
+    p.approach = approach.trajectory;
+    if (auto c = CollisionAlong(p.approach, p.opening, cell, cfg, "approach"); !c.empty()) {
+      p.reason = c;
+      return p;
+    }
+    // Lift straight up in the bin frame, as high as the bin above allows (down to min_lift).
+    const Eigen::Vector3d up_B = cell.X_BN.linear().col(2);
+    const Eigen::Vector3d out_B = -cell.X_BN.linear().col(0);
+    std::string lift_reason;
+    for (double lift = cfg.lift_height; lift >= cfg.min_lift - 1e-9; lift -= 0.01) {
+      Eigen::Isometry3d X_BF_lift = X_BF;
+      X_BF_lift.translation() += lift * up_B;
+      CartesianPlan l = PlanCartesianLine(p.approach.end(), X_BF_lift, jl, LineLimits(cfg.lift_speed));
+      if (!l.ok) {
+        lift_reason = "lift: " + l.reason;
+        continue;
+      }
+      if (auto c = CollisionAlong(l.trajectory, h.width, cell, cfg, "lift"); !c.empty()) {
+        lift_reason = c;
+        continue;
+      }
+      Eigen::Isometry3d X_BF_out = X_BF_lift;
+      X_BF_out.translation() += cfg.retreat_distance * out_B;
+      CartesianPlan r = PlanCartesianLine(l.trajectory.end(), X_BF_out, jl, LineLimits(cfg.lift_speed));
+      if (!r.ok) {
+        lift_reason = "retreat: " + r.reason;
+        continue;
+      }
+      if (auto c = CollisionAlong(r.trajectory, h.width, cell, cfg, "retreat"); !c.empty()) {
+        lift_reason = c;
+        continue;
+      }
+      p.lift = l.trajectory;
+      p.retreat = r.trajectory;
+      p.lift_height = lift;
+      return p;
+    }
+    p.reason = lift_reason.empty() ? "no lift fits" : lift_reason;
     return p;
+
+  };
+  std::string first_reason;
+  const int n_branches = std::min<int>(cfg.max_branches, static_cast<int>(branches.size()));
+  for (int b = 0; b < n_branches; ++b) {
+    HandlePlan r = plan_from(branches[b]);
+    if (r.reason.empty()) return r;
+    if (first_reason.empty()) first_reason = r.reason;
   }
-  p.approach = approach.trajectory;
-  if (auto c = CollisionAlong(p.approach, p.opening, cell, cfg, "approach"); !c.empty()) {
-    p.reason = c;
-    return p;
-  }
-  // Lift straight up in the bin frame, as high as the bin above allows (down to min_lift).
-  const Eigen::Vector3d up_B = cell.X_BN.linear().col(2);
-  const Eigen::Vector3d out_B = -cell.X_BN.linear().col(0);
-  std::string lift_reason;
-  for (double lift = cfg.lift_height; lift >= cfg.min_lift - 1e-9; lift -= 0.01) {
-    Eigen::Isometry3d X_BF_lift = X_BF;
-    X_BF_lift.translation() += lift * up_B;
-    CartesianPlan l = PlanCartesianLine(p.approach.end(), X_BF_lift, jl, LineLimits(cfg.lift_speed));
-    if (!l.ok) {
-      lift_reason = "lift: " + l.reason;
-      continue;
-    }
-    if (auto c = CollisionAlong(l.trajectory, h.width, cell, cfg, "lift"); !c.empty()) {
-      lift_reason = c;
-      continue;
-    }
-    Eigen::Isometry3d X_BF_out = X_BF_lift;
-    X_BF_out.translation() += cfg.retreat_distance * out_B;
-    CartesianPlan r = PlanCartesianLine(l.trajectory.end(), X_BF_out, jl, LineLimits(cfg.lift_speed));
-    if (!r.ok) {
-      lift_reason = "retreat: " + r.reason;
-      continue;
-    }
-    if (auto c = CollisionAlong(r.trajectory, h.width, cell, cfg, "retreat"); !c.empty()) {
-      lift_reason = c;
-      continue;
-    }
-    p.lift = l.trajectory;
-    p.retreat = r.trajectory;
-    p.lift_height = lift;
-    return p;
-  }
-  p.reason = lift_reason.empty() ? "no lift fits" : lift_reason;
+  p.reason = first_reason;
   return p;
 }
 

@@ -36,6 +36,7 @@ struct PickConfig {
   double lift_speed = 0.10;        // m/s, lift and retreat
   double collision_margin = 0.002; // m, clearance to the cell required along every motion
   double check_dt = 0.02;          // s, between collision checks along a trajectory
+  int max_branches = 8;            // IK branches of the staging pose tried per handle, nearest first
   int max_handles = 150;           // handles considered, in the planner's order
   double move_timeout = 30.0;      // s, per arm motion
   double gripper_timeout = 4.0;    // s, per gripper motion

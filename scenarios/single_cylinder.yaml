@@ -1,8 +1,8 @@
-# One cylinder (a can) dropped into the bin at a random position and orientation.
+# One can standing upright in the bin at a random position from the seed.
 name: single_cylinder
-description: a single can, dropped and settled
+description: a single can standing at a random place
 seed: 1
-placement: {mode: drop}
+placement: {mode: packed, margin: 0.06}   # clear of the walls, so that both fingers fit beside it
 light_variation: {intensity: 0.15, position: 0.15}
 objects:
   - name: green_can

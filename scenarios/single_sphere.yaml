@@ -1,8 +1,8 @@
-# One ball dropped into the bin at a random position.
+# One ball in the bin at a random position from the seed.
 name: single_sphere
-description: a single ball, dropped and settled
+description: a single ball at a random place
 seed: 1
-placement: {mode: drop}
+placement: {mode: packed, margin: 0.06}   # clear of the walls, so that both fingers fit beside it
 light_variation: {intensity: 0.15, position: 0.15}
 objects:
   - name: orange_ball

@@ -347,7 +347,8 @@ void ReadPlacement(const Reader& r, const YAML::Node& n, PlacementConfig& c) {
   r.Get(n, p, "mode", mode);
   if (mode == "explicit") c.mode = PlacementMode::kExplicit;
   else if (mode == "drop") c.mode = PlacementMode::kDrop;
-  else r.Fail(n["mode"], p + ".mode", "unknown mode '" + mode + "' (explicit, drop)");
+  else if (mode == "packed") c.mode = PlacementMode::kPacked;
+  else r.Fail(n["mode"], p + ".mode", "unknown mode '" + mode + "' (explicit, drop, packed)");
   r.Get(n, p, "drop_height", c.drop_height);
   r.Get(n, p, "margin", c.margin);
   r.Get(n, p, "settle_time", c.settle_time);

@@ -118,7 +118,10 @@ struct ObjectConfig {
   int source_line = 0;                     // line of the object in the scenario file (errors)
 };
 
-enum class PlacementMode { kExplicit, kDrop };
+// explicit: each object at its pose. drop: a pile, dropped one by one at random poses.
+// packed: standing upright (object z up) at random positions and headings, as in the
+// "packed" scenes of the VGN protocol.
+enum class PlacementMode { kExplicit, kDrop, kPacked };
 
 struct PlacementConfig {
   PlacementMode mode = PlacementMode::kExplicit;

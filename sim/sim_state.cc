@@ -219,6 +219,47 @@ void DropObjects(SimState& state, std::mt19937_64& rng, SettleReport& report) {
 }
 
 
+// Stands the objects upright (z up) at random positions and headings without overlap
+// (bounding circles in the floor plane), resting on the bin floor.
+void PackObjects(SimState& state, std::mt19937_64& rng, SettleReport& report) {
+  const SimScene& scene = state.scene();
+  const Scenario& sc = scene.scenario();
+  const PlacementConfig& pl = sc.placement;
+  const BinGeometry& bin = scene.bin();
+  const auto& objects = scene.objects();
+  std::vector<Eigen::Vector2d> centres;
+  std::vector<double> radii;
+  for (int i = 0; i < static_cast<int>(objects.size()); ++i) {
+    bool placed = false;
+    for (int attempt = 0; attempt < 500 && !placed; ++attempt) {
+      ++report.spawn_attempts;
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double yaw = (2 * u(rng) - 1) * M_PI, ux = u(rng), uy = u(rng);
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const auto [lo, hi] = RotatedBox(objects[i], R);
+      double r = 0;
+      for (const auto& p : objects[i].hull_points) r = std::max(r, std::hypot(p.x(), p.y()));
+      const double room_x = bin.interior.x() - 2 * pl.margin - (hi.x() - lo.x());
+      const double room_y = bin.interior.y() - 2 * pl.margin - (hi.y() - lo.y());
+      if (room_x < 0 || room_y < 0 || hi.z() - lo.z() > bin.interior.z() - 0.002) continue;
+      const Eigen::Vector2d c(-bin.interior.x() / 2 + pl.margin - lo.x() + ux * room_x,
+                              -bin.interior.y() / 2 + pl.margin - lo.y() + uy * room_y);
+      bool free = true;
+      for (std::size_t k = 0; k < centres.size() && free; ++k) free = (centres[k] - c).norm() > radii[k] + r + 0.003;
+      if (!free) continue;
+      centres.push_back(c);
+      radii.push_back(r);
+      state.SetObjectPose(i, bin.X_WN * MakeIsometry(Eigen::Vector3d(c.x(), c.y(), -lo.z() + 0.0005), R));
+      placed = true;
+    }
+    if (!placed)
+      throw InputError(sc.Where("placement") + ": cannot stand object '" + objects[i].name +
+                       "' upright in the bin next to the others; use fewer or smaller objects");
+  }
+  mj_forward(state.model(), state.data());
+  CheckSpawnPenetration(state, sc, true);
+}
+
 // One placement and settle; throws InputError when the result is not a valid scene.
 void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& report) {
   const SimScene& scene = state.scene();
@@ -238,7 +279,8 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
     mj_forward(state.model(), state.data());
     CheckSpawnPenetration(state, sc, false);
   } else {
-    DropObjects(state, rng, report);
+    if (pl.mode == PlacementMode::kDrop) DropObjects(state, rng, report);
+    else PackObjects(state, rng, report);
   }
 
   // Settle: simulate until every object stays below the rest speeds for rest_duration.
@@ -293,7 +335,7 @@ SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed) {
   std::mt19937_64 rng = DeriveRng(seed, RngStream::kPlacement);
   if (sc.placement.mode == PlacementMode::kExplicit) {
     PlaceAndSettleOnce(state, rng, report);
-  } else {
+  } else {  // drop and packed
     // A random drop can end with an object leaning on the front lip or still rocking; such
     // a draw is discarded and the drop repeated with the next draws of the same stream, so
     // the result stays a function of the seed.

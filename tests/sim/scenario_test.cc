@@ -230,3 +230,28 @@ TEST(Scenario, UnreadableMesh) {
 
 }  // namespace
 }  // namespace pb
+
+namespace pb {
+namespace {
+
+// Packed placement stands every object upright (its z up) inside the bin, from the seed.
+TEST(Scenario, PackedPlacementStandsObjectsUpright) {
+  const Scenario s = ParseScenario(
+      "placement: {mode: packed}\nobjects:\n"
+      "  - {name: a, shape: box, size: [0.05, 0.04, 0.12]}\n"
+      "  - {name: b, shape: cylinder, radius: 0.03, height: 0.1}\n",
+      "packed.yaml");
+  auto scene = SimScene::Build(s);
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SimState state(scene);
+    PlaceAndSettle(state, seed);
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::Isometry3d X_NO = scene->bin().X_WN.inverse() * state.ObjectPose(i);
+      EXPECT_GT(X_NO.linear()(2, 2), 0.999) << "object " << i << " seed " << seed;
+      EXPECT_NEAR(X_NO.translation().z(), scene->objects()[i].size.z() / 2, 2e-3);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pb
