@@ -74,6 +74,22 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
       }
       break;
   }
+  // Straight into the bin, closing across it: the pads take the object at its widest points
+  // across the bin (for a turned box, its vertical edges), and the box turns into the pads.
+  if (o.shape == ShapeType::kBox || o.shape == ShapeType::kMesh) {
+    const Eigen::Vector3d c = R_BN.col(1);
+    double lo = 1e9, hi = -1e9, depth = 0, lo_z = 1e9, hi_z = -1e9;
+    for (const auto& p : o.hull_points) {
+      const Eigen::Vector3d q = R * p;
+      lo = std::min(lo, q.dot(c)), hi = std::max(hi, q.dot(c));
+      depth = std::max(depth, q.dot(into_B));
+      lo_z = std::min(lo_z, q.dot(up_B)), hi_z = std::max(hi_z, q.dot(up_B));
+    }
+    // Centre of the object's extent across the bin may differ from its origin: ignore (the
+    // box's hull is symmetric about its origin).
+    Base b{into_B, c, hi - lo, depth, std::max(0.0, (hi_z - lo_z) / 2 - kPadHalf - 0.005)};
+    if (b.width <= max_width) bases.push_back(b);
+  }
   // The gripper is symmetric: closing along -c is the same grasp rolled by pi, which moves
   // the wrist camera to the other side of the approach axis.
   const std::size_t n_bases = bases.size();

@@ -27,7 +27,9 @@ struct PoseConfig {
 struct RackConfig {
   PoseConfig pose{{0.80, 0.0, 0.0}, {0, 0, 0}};  // rack frame in the world
   double bin_width = 0.40;    // m, interior along y
-  double bin_height = 0.30;   // m, interior floor to ceiling (the bin above limits the lift)
+  // m, interior floor to ceiling (the bin above limits the lift). 0.40: in a 0.30 m bin the
+  // UR10 wrist with the RG2 and the wrist camera reaches only part of the floor.
+  double bin_height = 0.40;
   double bin_depth = 0.40;    // m, interior along x
   double wall = 0.018;        // m, thickness of shelves and side walls
   double lip = 0.03;          // m, height of the front lip on each shelf
