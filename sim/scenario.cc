@@ -394,6 +394,53 @@ Eigen::Vector3d LocalHalfExtents(const ObjectConfig& o) {
   return Eigen::Vector3d::Zero();
 }
 
+void ReadPick(const Reader& r, const YAML::Node& n, PickConfig& c) {
+  const std::string p = "pick";
+  r.CheckKeys(n, p, {"pregrasp_offset", "open_clearance", "grip_force", "lift_height", "min_lift",
+                     "retreat_distance", "hold_time", "joint_speed_scale", "approach_speed",
+                     "lift_speed", "collision_margin", "max_handles", "move_timeout",
+                     "gripper_timeout", "capture_timeout"});
+  r.Get(n, p, "pregrasp_offset", c.pregrasp_offset);
+  r.Get(n, p, "open_clearance", c.open_clearance);
+  r.Get(n, p, "grip_force", c.grip_force);
+  r.Get(n, p, "lift_height", c.lift_height);
+  r.Get(n, p, "min_lift", c.min_lift);
+  r.Get(n, p, "retreat_distance", c.retreat_distance);
+  r.Get(n, p, "hold_time", c.hold_time);
+  r.Get(n, p, "joint_speed_scale", c.joint_speed_scale);
+  r.Get(n, p, "approach_speed", c.approach_speed);
+  r.Get(n, p, "lift_speed", c.lift_speed);
+  r.Get(n, p, "collision_margin", c.collision_margin);
+  r.Get(n, p, "max_handles", c.max_handles);
+  r.Get(n, p, "move_timeout", c.move_timeout);
+  r.Get(n, p, "gripper_timeout", c.gripper_timeout);
+  r.Get(n, p, "capture_timeout", c.capture_timeout);
+  r.InRange(n, p, "pregrasp_offset", c.pregrasp_offset, 0.0, 0.5);
+  r.InRange(n, p, "open_clearance", c.open_clearance, 0.0, 0.11);
+  r.InRange(n, p, "grip_force", c.grip_force, 3.0, 40.0);
+  r.InRange(n, p, "lift_height", c.lift_height, 0.0, 1.0);
+  r.InRange(n, p, "min_lift", c.min_lift, 0.0, c.lift_height);
+  r.InRange(n, p, "retreat_distance", c.retreat_distance, 0.0, 1.5);
+  r.InRange(n, p, "hold_time", c.hold_time, 0.0, 60.0);
+  r.InRange(n, p, "joint_speed_scale", c.joint_speed_scale, 0.01, 1.0);
+  r.InRange(n, p, "approach_speed", c.approach_speed, 0.001, 1.0);
+  r.InRange(n, p, "lift_speed", c.lift_speed, 0.001, 1.0);
+  r.InRange(n, p, "collision_margin", c.collision_margin, 0.0, 0.1);
+  r.InRange(n, p, "max_handles", c.max_handles, 1, 10000);
+  r.Positive(n, p, "move_timeout", c.move_timeout);
+  r.Positive(n, p, "gripper_timeout", c.gripper_timeout);
+  r.Positive(n, p, "capture_timeout", c.capture_timeout);
+}
+
+void ReadScoring(const Reader& r, const YAML::Node& n, ScoreConfig& c) {
+  const std::string p = "scoring";
+  r.CheckKeys(n, p, {"min_lift", "push_limit"});
+  r.Get(n, p, "min_lift", c.min_lift);
+  r.Get(n, p, "push_limit", c.push_limit);
+  r.InRange(n, p, "min_lift", c.min_lift, 0.0, 1.0);
+  r.InRange(n, p, "push_limit", c.push_limit, 0.0, 1.0);
+}
+
 }  // namespace
 
 Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path& file) {
@@ -410,7 +457,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
   s.name = file.stem().string();
   if (!root.IsDefined() || root.IsNull()) r.Fail(root, "(top level)", "the file is empty");
   r.CheckKeys(root, "", {"name", "description", "seed", "rack", "robot", "camera", "lights",
-                         "light_variation", "objects", "placement", "physics", "target"});
+                         "light_variation", "objects", "placement", "physics", "target", "pick",
+                         "scoring"});
   r.Get(root, "", "name", s.name);
   r.Get(root, "", "description", s.description);
   if (const auto n = root["seed"]) {
@@ -437,6 +485,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
   }
   if (root["placement"]) ReadPlacement(r, root["placement"], s.placement);
   if (root["physics"]) ReadPhysics(r, root["physics"], s.physics);
+  if (root["pick"]) ReadPick(r, root["pick"], s.pick);
+  if (root["scoring"]) ReadScoring(r, root["scoring"], s.scoring);
 
   const auto objects = root["objects"];
   if (!objects) r.Fail(root, "objects", "a scenario needs at least one object");

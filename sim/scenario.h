@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/pick_cycle.h"
+
 namespace pb {
 
 // A rigid pose given as position (m) and roll-pitch-yaw (rad, applied as Rz(yaw) Ry(pitch) Rx(roll)).
@@ -146,6 +148,12 @@ struct PhysicsConfig {
   int iterations = 50;               // constraint solver iterations
 };
 
+// How a pick is scored (see sim/trial.h).
+struct ScoreConfig {
+  double min_lift = 0.05;      // m, the target must rise at least this above its settled height
+  double push_limit = 0.05;    // m, a non-target moved more than this before the close: collision
+};
+
 struct Scenario {
   std::filesystem::path file;  // where it was read from (for errors and mesh paths)
   std::string name;
@@ -163,6 +171,8 @@ struct Scenario {
   PlacementConfig placement;
   PhysicsConfig physics;
   std::string target = "random";  // an object name, or "random" (chosen by the seed)
+  PickConfig pick;                 // the pick cycle's parameters (pipeline/pick_cycle.h)
+  ScoreConfig scoring;
 
   // Line of every key read from the file (dotted path, e.g. "placement.settle_time"), so
   // that errors found later (a settle that does not rest) can still name file and line.

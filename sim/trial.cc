@@ -63,6 +63,13 @@ nlohmann::json TrialResult::ToJson() const {
   return j;
 }
 
+TrialConfig TrialConfigFor(const Scenario& scenario) {
+  TrialConfig c;
+  c.pick = scenario.pick;
+  c.score = scenario.scoring;
+  return c;
+}
+
 PickCell MakePickCell(const SimScene& scene) {
   PickCell cell;
   cell.geometry = CellGeometryFromScene(scene);

@@ -21,15 +21,12 @@ inline constexpr const char* kOutcomes[] = {
     "success", "no_detection", "no_grasp", "unreachable", "collision", "missed",
     "slipped", "wrong_object", "sim_unstable", "timeout"};
 
-struct ScoreConfig {
-  double min_lift = 0.05;      // m, the target must rise at least this above its settled height
-  double push_limit = 0.05;    // m, a non-target moved more than this before the close: collision
-};
-
 // Makes a user's own planner for a trial (it may read the truth from the state, as the
 // oracle does, or only the frame it is given).
 using PlannerFactory = std::function<std::unique_ptr<GraspPlanner>(const SimState&)>;
 
+// Starts from the scenario's `pick` and `scoring` sections (TrialConfigFor), so that command
+// line overrides apply on top of the scenario.
 struct TrialConfig {
   std::string planner = "oracle";  // a built-in planner, used when make_planner is empty
   PlannerFactory make_planner;
@@ -62,6 +59,8 @@ struct TrialResult {
 
   nlohmann::json ToJson() const;
 };
+
+TrialConfig TrialConfigFor(const Scenario& scenario);
 
 // The physical verdict from the world's state after the cycle (exposed for tests).
 std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,

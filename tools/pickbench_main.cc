@@ -135,7 +135,7 @@ void WriteTrialImages(const TrialResult& r, const std::filesystem::path& dir) {
 int RunPick(const PickOptions& opt) {
   const Scenario sc = LoadScenario(opt.scenario);
   if (opt.trials < 1) throw InputError("--trials must be >= 1");
-  TrialConfig cfg;
+  TrialConfig cfg = TrialConfigFor(sc);
   cfg.planner = opt.planner;
   if (!opt.noise.empty()) cfg.noise = opt.noise;
   if (opt.grip_force) cfg.pick.grip_force = std::clamp(*opt.grip_force, kRg2MinForce, kRg2MaxForce);

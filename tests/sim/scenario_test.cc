@@ -53,7 +53,7 @@ TEST(Scenario, DefaultsApply) {
 TEST(Scenario, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(ParseError(std::string(kOneBox) + "colour: 3\n"),
             "test.yaml:7: colour: unknown key (allowed: camera, description, light_variation, "
-            "lights, name, objects, physics, placement, rack, robot, seed, target)");
+            "lights, name, objects, physics, pick, placement, rack, robot, scoring, seed, target)");
   const std::string nested = std::string("rack: {bin_widht: 0.3}\n") + kOneBox;
   EXPECT_NE(ParseError(nested).find("test.yaml:1: rack.bin_widht: unknown key"), std::string::npos)
       << ParseError(nested);
@@ -251,6 +251,23 @@ TEST(Scenario, PackedPlacementStandsObjectsUpright) {
       EXPECT_NEAR(X_NO.translation().z(), scene->objects()[i].size.z() / 2, 2e-3);
     }
   }
+}
+
+}  // namespace
+}  // namespace pb
+
+namespace pb {
+namespace {
+
+TEST(Scenario, PickAndScoringSections) {
+  const Scenario s = ParseScenario(std::string("pick: {hold_time: 1.5, grip_force: 12}\nscoring: {min_lift: 0.04}\n") + kOneBox,
+                                   "test.yaml");
+  EXPECT_DOUBLE_EQ(s.pick.hold_time, 1.5);
+  EXPECT_DOUBLE_EQ(s.pick.grip_force, 12);
+  EXPECT_DOUBLE_EQ(s.scoring.min_lift, 0.04);
+  EXPECT_NE(ParseError(std::string("pick: {grip_force: 50}\n") + kOneBox).find("test.yaml:1: pick.grip_force: must be in [3, 40]"),
+            std::string::npos);
+  EXPECT_NE(ParseError(std::string("pick: {hold: 2}\n") + kOneBox).find("pick.hold: unknown key"), std::string::npos);
 }
 
 }  // namespace
