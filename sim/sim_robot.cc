@@ -42,6 +42,21 @@ bool SimWorld::HeldBetweenPads(int object_index) const {
   return left && right;
 }
 
+std::string SimWorld::RobotContactWithObject() const {
+  const mjModel* m = state_.model();
+  const mjData* d = state_.data();
+  const auto& inst = state_.scene().geom_instance();
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    for (auto [a, b] : {std::pair{con.geom1, con.geom2}, std::pair{con.geom2, con.geom1}})
+      if (geom_robot_[a] && inst[b] > 0) {
+        const char* n = mj_id2name(m, mjOBJ_GEOM, b);
+        return n ? n : "an object";
+      }
+  }
+  return "";
+}
+
 void SimWorld::Step() {
   state_.Step(1);
   const mjModel* m = state_.model();
@@ -67,6 +82,17 @@ void SimWorld::Step() {
     target_max_rise = std::max(target_max_rise, rise);
   }
 }
+
+namespace {
+// One step of the world; false (and r set to a protective stop) when the robot hit the cell.
+bool StepUnlessCollided(SimWorld& world, MotionResult& r) {
+  world.Step();
+  if (!world.collision) return true;
+  r.status = MotionStatus::kStopped;
+  r.message = "protective stop: " + *world.collision;
+  return false;
+}
+}  // namespace
 
 Ur10Joints SimArm::JointPositions() const { return world_.state().ArmPositions(); }
 
@@ -95,11 +121,8 @@ MotionResult SimArm::Execute(const JointTrajectory& traj, double timeout_s) {
       return r;
     }
     s.SetArmTarget(traj.Position(t + dt), traj.Velocity(t + dt));
-    world_.Step();
-    if (world_.collision) {
+    if (!StepUnlessCollided(world_, r)) {
       Stop();
-      r.status = MotionStatus::kStopped;
-      r.message = "protective stop: " + *world_.collision;
       r.duration = s.time() - t0;
       return r;
     }
@@ -109,16 +132,15 @@ MotionResult SimArm::Execute(const JointTrajectory& traj, double timeout_s) {
   const double t_end = s.time();
   while ((s.ArmPositions() - traj.end()).cwiseAbs().maxCoeff() > settle_tolerance) {
     if (s.time() - t_end > settle_timeout) {
-      r.status = MotionStatus::kTimeout;
-      r.message = "the arm did not settle on the end of the trajectory";
+      // A real UR10 stops on the force it would need to push on: blocked by an object is a
+      // protective stop, anything else a timeout.
+      const std::string blocker = world_.RobotContactWithObject();
+      r.status = blocker.empty() ? MotionStatus::kTimeout : MotionStatus::kStopped;
+      r.message = blocker.empty() ? "the arm did not settle on the end of the trajectory"
+                                  : "protective stop: the arm is blocked by " + blocker;
       break;
     }
-    world_.Step();
-    if (world_.collision) {
-      r.status = MotionStatus::kStopped;
-      r.message = "protective stop: " + *world_.collision;
-      break;
-    }
+    if (!StepUnlessCollided(world_, r)) break;
   }
   r.duration = s.time() - t0;
   return r;
@@ -129,14 +151,8 @@ MotionResult SimArm::Hold(double seconds) {
   SimState& s = world_.state();
   const double t0 = s.time();
   s.SetArmTarget(s.arm_target());
-  while (s.time() - t0 < seconds - 1e-9) {
-    world_.Step();
-    if (world_.collision) {
-      r.status = MotionStatus::kStopped;
-      r.message = "protective stop: " + *world_.collision;
-      break;
-    }
-  }
+  while (s.time() - t0 < seconds - 1e-9)
+    if (!StepUnlessCollided(world_, r)) break;
   r.duration = s.time() - t0;
   return r;
 }

@@ -92,19 +92,20 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,
   out.held_at_end = world.HeldBetweenPads(target);
   out.target_out_of_bin = !scene.bin().Contains(s.ObjectPose(target).translation(), 0.0);
   out.displacement.clear();
+  // How far the scene was pushed before the fingers closed (or by the end, when they never did).
   double pushed = 0;
   std::string pushed_name;
   for (int i = 0; i < n; ++i) {
     if (i == target) continue;
-    const double d = (s.ObjectPose(i).translation() - world.settled[i].translation()).norm();
+    const Eigen::Vector3d now = s.ObjectPose(i).translation();
+    const double d = (now - world.settled[i].translation()).norm();
     out.displacement.emplace_back(scene.objects()[i].name, d);
-    if (world.at_close) {
-      const double before = ((*world.at_close)[i].translation() - world.settled[i].translation()).norm();
-      if (before > pushed) pushed = before, pushed_name = scene.objects()[i].name;
-    }
+    const double before =
+        world.at_close ? ((*world.at_close)[i].translation() - world.settled[i].translation()).norm() : d;
+    if (before > pushed) pushed = before, pushed_name = scene.objects()[i].name;
   }
   // Failures decided before anything touched the objects.
-  for (const char* early : {"no_detection", "no_grasp", "unreachable", "timeout"})
+  for (const char* early : {"no_detection", "no_grasp", "unreachable"})
     if (cycle.failure == early) return early;
   if (cycle.failure == "fault") return "sim_unstable";
   if (cycle.failure == "collision" || world.collision) return "collision";
@@ -113,6 +114,7 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,
                    std::to_string(pushed) + " m before the fingers closed";
     return "collision";
   }
+  if (cycle.failure == "timeout") return "timeout";
   const bool success = out.final_rise >= cfg.min_lift && out.target_out_of_bin && out.held_at_end;
   if (success && cycle.failure.empty()) return "success";
   // Something else between the pads and lifted?
