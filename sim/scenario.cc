@@ -526,7 +526,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
         if (d > room || d > rk.bin_height - s.placement.drop_height)
           r.Fail(objects[i], p,
                  "object '" + o.name + "' (bounding diameter " + Reader::Num(d) +
-                     " m) does not fit in the bin to be dropped (bin " +
+                     " m) does not fit in the bin to be placed at random (bin " +
                      Reader::Num(rk.bin_depth) + " x " + Reader::Num(rk.bin_width) + " x " +
                      Reader::Num(rk.bin_height) + " m)");
       }

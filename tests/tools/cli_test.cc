@@ -64,3 +64,33 @@ TEST(Cli, BadInputExitsTwoWithFileAndLine) {
 
 }  // namespace
 }  // namespace pb
+
+namespace pb {
+namespace {
+
+TEST(Cli, PickWritesTrialAndExitsByOutcome) {
+  const auto out = testing::ScratchDir("cli_pick");
+  const CliRun ok = Pickbench("pick " + testing::RepoPath("scenarios/upright_box.yaml").string() +
+                              " --out " + out.string());
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  for (const char* f : {"trial.json", "rgb.png", "depth.png", "handle.png"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  std::ifstream tf(out / "trial.json");
+  const auto trial = nlohmann::json::parse(tf);
+  EXPECT_EQ(trial["outcome"], "success");
+  EXPECT_EQ(trial["planner"], "oracle");
+  EXPECT_GE(trial["final_rise_m"].get<double>(), 0.05);
+  EXPECT_TRUE(trial["handle"].is_object());
+  // A failed pick exits 1: a grip force too weak to lift a heavy box out of the bin.
+  const auto dir = testing::ScratchDir("cli_pick_fail");
+  std::ofstream(dir / "heavy.yaml")
+      << "pick: {grip_force: 3}\nobjects:\n  - {name: brick, shape: box, size: [0.09, 0.06, 0.13], "
+         "mass: 5.0, friction: 0.3, pose: {xyz: [0, 0, 0.065]}}\n";
+  const CliRun fail = Pickbench("pick " + (dir / "heavy.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(fail.code, 1) << fail.output;
+  const CliRun bad = Pickbench("pick " + (dir / "heavy.yaml").string() + " --planner psychic --out x");
+  EXPECT_EQ(bad.code, 2);
+}
+
+}  // namespace
+}  // namespace pb
