@@ -112,3 +112,25 @@ TEST(Pick, PlantedNanEndsAsSimUnstable) {
 
 }  // namespace
 }  // namespace pb
+
+namespace pb {
+namespace {
+
+// Same scenario, seed and build: the same trial, to the last bit of the physics.
+TEST(Pick, SameSeedSameTrial) {
+  const Scenario s = LoadScenario(testing::RepoPath("scenarios/single_cylinder.yaml"));
+  auto scene = SimScene::Build(s);
+  Renderer renderer(*scene);
+  const TrialResult a = RunTrial(scene, 4, TrialConfigFor(s), renderer);
+  const TrialResult b = RunTrial(scene, 4, TrialConfigFor(s), renderer);
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.final_rise, b.final_rise);  // bitwise
+  EXPECT_EQ(a.sim_time_s, b.sim_time_s);
+  ASSERT_TRUE(a.handle && b.handle);
+  EXPECT_TRUE(a.handle->X_BT.matrix() == b.handle->X_BT.matrix());
+  const TrialResult c = RunTrial(scene, 5, TrialConfigFor(s), renderer);
+  EXPECT_NE(a.handle->X_BT.translation(), c.handle->X_BT.translation());
+}
+
+}  // namespace
+}  // namespace pb
