@@ -10,10 +10,6 @@
 namespace pb {
 namespace {
 
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 // The first collision along a trajectory, sampled every dt, or an empty string.
 std::string CollisionAlong(const JointTrajectory& traj, double opening, const PickCell& cell,
                            const PickConfig& cfg, const char* segment) {
@@ -46,6 +42,10 @@ CartesianLimits LineLimits(double speed) {
 }
 
 }  // namespace
+
+double WallSeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 HandlePlan PlanHandle(const GraspHandle& h, const Ur10Joints& q_now, const PickCell& cell,
                       const PickConfig& cfg) {

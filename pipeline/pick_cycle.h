@@ -61,6 +61,9 @@ struct HandlePlan {
   double lift_height = 0;  // m, the lift that fits
 };
 
+// Seconds of a monotonic wall clock, for the timings of trials.
+double WallSeconds();
+
 // Plans one handle from configuration q_now; never moves anything.
 HandlePlan PlanHandle(const GraspHandle& handle, const Ur10Joints& q_now, const PickCell& cell,
                       const PickConfig& config);

@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "pipeline/cell_collision.h"
 #include "pipeline/check.h"
 #include "pipeline/pose.h"
 #include "pipeline/ur10_kinematics.h"
@@ -343,8 +344,8 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
                               {"quat", Quat(scene->X_FC_.linear())}});
   // Housing behind the optical centre (z < 0 in C) so it never occludes the view.
   Add(cam_body, "geom",
-      {{"name", "wrist_camera_housing"}, {"type", "box"}, {"size", "0.035 0.02 0.03"},
-       {"pos", "0 0 -0.032"}, {"rgba", "0.08 0.08 0.09 1"}, {"mass", "0.2"},
+      {{"name", "wrist_camera_housing"}, {"type", "box"}, {"size", Vec(kWristCameraHousingHalf)},
+       {"pos", Vec(kWristCameraHousingOffset)}, {"rgba", "0.08 0.08 0.09 1"}, {"mass", "0.2"},
        {"contype", std::to_string(kRobotContype)}, {"conaffinity", std::to_string(kRobotConaffinity)}});
   Add(cam_body, "camera",
       {{"name", kWristCameraName}, {"pos", "0 0 0"}, {"quat", Quat(kOpticalToMujocoCam)},
@@ -403,7 +404,6 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   // --- the objects: one free body each ---
   for (std::size_t i = 0; i < sc.objects.size(); ++i) {
     const ObjectConfig& o = sc.objects[i];
-    const std::string where = sc.Where("objects[" + std::to_string(i) + "]");
     SceneObject so;
     so.name = o.name;
     so.shape = o.shape;
@@ -471,7 +471,6 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
                          {"conaffinity", std::to_string(kObjConaffinity)}, {"group", "0"}});
     if (o.shape == ShapeType::kMesh) g->SetAttribute("mesh", mesh_name.c_str());
     else g->SetAttribute("size", size.c_str());
-    (void)where;
     scene->objects_.push_back(std::move(so));
   }
 

@@ -1,6 +1,5 @@
 #include "sim/trial.h"
 
-#include <chrono>
 
 #include "pipeline/check.h"
 #include "pipeline/random.h"
@@ -9,10 +8,6 @@
 
 namespace pb {
 namespace {
-
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 nlohmann::json PoseJson(const Eigen::Isometry3d& X) {
   const Eigen::Quaterniond q(X.linear());
