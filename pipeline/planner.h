@@ -5,6 +5,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pipeline/grasp_handle.h"
@@ -17,6 +18,11 @@ struct PlanResult {
   std::vector<GraspHandle> handles;  // best first
   bool target_detected = true;       // false: the target was not found in the frame at all
   std::string reason;                // why there are no handles (empty when there are)
+  // What perception made of the target (kUnknown when a planner does not classify shapes).
+  PrimitiveShape detected_shape = PrimitiveShape::kUnknown;
+  // Wall time of each stage in seconds, in the order they ran (e.g. "detector", "segments",
+  // "gmm", "shape", "handles"); empty for planners without stages.
+  std::vector<std::pair<std::string, double>> stage_seconds;
 };
 
 class GraspPlanner {
