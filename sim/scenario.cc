@@ -13,6 +13,7 @@
 
 #include "pipeline/check.h"
 #include "pipeline/pose.h"
+#include "sim/yaml_reader.h"
 
 namespace pb {
 
@@ -28,127 +29,8 @@ std::string ToString(ShapeType shape) {
 
 namespace {
 
-// Reads typed values out of YAML nodes and turns every problem into one InputError that
-// names the file, the line and the dotted key path.
-class Reader {
- public:
-  Reader(std::filesystem::path file, std::map<std::string, int>* lines)
-      : file_(std::move(file)), lines_(lines) {}
 
-  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key,
-                         const std::string& problem) const {
-    std::ostringstream os;
-    os << file_.string();
-    if (node.IsDefined() && node.Mark().line >= 0) os << ":" << node.Mark().line + 1;
-    os << ": " << key << ": " << problem;
-    throw InputError(os.str());
-  }
-
-  // Every key of `map` must be one of `allowed`; `path` names the map in messages.
-  void CheckKeys(const YAML::Node& map, const std::string& path,
-                 const std::set<std::string>& allowed) const {
-    if (!map.IsMap()) Fail(map, path.empty() ? "(top level)" : path, "expected a mapping");
-    for (auto it = map.begin(); it != map.end(); ++it) {
-      const std::string key = it->first.as<std::string>();
-      (*lines_)[Join(path, key)] = it->first.Mark().line + 1;
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        Fail(it->first, Join(path, key), "unknown key (allowed: " + list + ")");
-      }
-    }
-  }
-
-  static std::string Join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  template <typename T>
-  T Scalar(const YAML::Node& node, const std::string& key, const char* type_name) const {
-    if (!node.IsScalar()) Fail(node, key, std::string("expected ") + type_name);
-    try {
-      return node.as<T>();
-    } catch (const YAML::Exception&) {
-      Fail(node, key, std::string("expected ") + type_name + ", got '" + node.Scalar() + "'");
-    }
-  }
-
-  // Optional fields: leave `out` at its default when the key is absent.
-  void Get(const YAML::Node& map, const std::string& path, const char* key, double& out) const {
-    if (const auto n = map[key]) {
-      out = Scalar<double>(n, Join(path, key), "a number");
-      if (!std::isfinite(out)) Fail(n, Join(path, key), "must be finite");
-    }
-  }
-  void Get(const YAML::Node& map, const std::string& path, const char* key, int& out) const {
-    if (const auto n = map[key]) out = Scalar<int>(n, Join(path, key), "an integer");
-  }
-  void Get(const YAML::Node& map, const std::string& path, const char* key, bool& out) const {
-    if (const auto n = map[key]) out = Scalar<bool>(n, Join(path, key), "true or false");
-  }
-  void Get(const YAML::Node& map, const std::string& path, const char* key,
-           std::string& out) const {
-    if (const auto n = map[key]) out = Scalar<std::string>(n, Join(path, key), "a string");
-  }
-  void Get(const YAML::Node& map, const std::string& path, const char* key,
-           Eigen::Vector3d& out) const {
-    if (const auto n = map[key]) out = Vec<3>(n, Join(path, key));
-  }
-
-  template <int N>
-  Eigen::Matrix<double, N, 1> Vec(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsSequence() || static_cast<int>(n.size()) != N)
-      Fail(n, key, "expected a list of " + std::to_string(N) + " numbers");
-    Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) {
-      v[i] = Scalar<double>(n[i], key + "[" + std::to_string(i) + "]", "a number");
-      if (!std::isfinite(v[i])) Fail(n[i], key, "must be finite");
-    }
-    return v;
-  }
-
-  PoseConfig Pose(const YAML::Node& n, const std::string& key, PoseConfig pose = {}) const {
-    CheckKeys(n, key, {"xyz", "rpy"});
-    Get(n, key, "xyz", pose.xyz);
-    Get(n, key, "rpy", pose.rpy);
-    return pose;
-  }
-
-  // Range checks, reported at the key's own line.
-  void Positive(const YAML::Node& map, const std::string& path, const char* key,
-                double value) const {
-    if (!(value > 0)) Fail(At(map, key), Join(path, key), "must be > 0, got " + Num(value));
-  }
-  void InRange(const YAML::Node& map, const std::string& path, const char* key, double value,
-               double lo, double hi) const {
-    if (!(value >= lo && value <= hi))
-      Fail(At(map, key), Join(path, key),
-           "must be in [" + Num(lo) + ", " + Num(hi) + "], got " + Num(value));
-  }
-  void Color(const YAML::Node& map, const std::string& path, const char* key,
-             const Eigen::Vector3d& c) const {
-    for (int i = 0; i < 3; ++i)
-      if (!(c[i] >= 0 && c[i] <= 1))
-        Fail(At(map, key), Join(path, key), "colour components must be in [0, 1]");
-  }
-
-  static YAML::Node At(const YAML::Node& map, const char* key) {
-    return map[key] ? map[key] : map;
-  }
-  static std::string Num(double v) {
-    std::ostringstream os;
-    os << v;
-    return os.str();
-  }
-
-  const std::filesystem::path& file() const { return file_; }
-
- private:
-  std::filesystem::path file_;
-  std::map<std::string, int>* lines_;
-};
-
-void ReadRack(const Reader& r, const YAML::Node& n, RackConfig& c) {
+void ReadRack(const YamlReader& r, const YAML::Node& n, RackConfig& c) {
   const std::string p = "rack";
   r.CheckKeys(n, p, {"pose", "bin_width", "bin_height", "bin_depth", "wall", "lip", "bottom",
                      "rows", "columns", "target_row", "target_column", "color", "friction"});
@@ -179,7 +61,7 @@ void ReadRack(const Reader& r, const YAML::Node& n, RackConfig& c) {
   r.InRange(n, p, "friction", c.friction, 0.0, 5.0);
 }
 
-void ReadRobot(const Reader& r, const YAML::Node& n, RobotConfig& c) {
+void ReadRobot(const YamlReader& r, const YAML::Node& n, RobotConfig& c) {
   const std::string p = "robot";
   r.CheckKeys(n, p, {"base", "pedestal", "observe_q"});
   if (n["base"]) c.base = r.Pose(n["base"], p + ".base", c.base);
@@ -192,7 +74,7 @@ void ReadRobot(const Reader& r, const YAML::Node& n, RobotConfig& c) {
   }
 }
 
-void ReadCamera(const Reader& r, const YAML::Node& n, CameraConfig& c) {
+void ReadCamera(const YamlReader& r, const YAML::Node& n, CameraConfig& c) {
   const std::string p = "camera";
   r.CheckKeys(n, p, {"width", "height", "fy", "noise", "mount", "observe", "fixed"});
   r.Get(n, p, "width", c.width);
@@ -219,11 +101,11 @@ void ReadCamera(const Reader& r, const YAML::Node& n, CameraConfig& c) {
   r.InRange(n, p, "height", c.height, 16, 4096);
   r.InRange(n, p, "fy", c.fy, 10.0, 10000.0);
   if (c.noise != "ideal" && c.noise != "kinect_v1")
-    r.Fail(Reader::At(n, "noise"), p + ".noise",
+    r.Fail(YamlReader::At(n, "noise"), p + ".noise",
            "unknown depth noise profile '" + c.noise + "' (valid: ideal, kinect_v1)");
 }
 
-LightConfig ReadLight(const Reader& r, const YAML::Node& n, const std::string& p) {
+LightConfig ReadLight(const YamlReader& r, const YAML::Node& n, const std::string& p) {
   LightConfig c;
   r.CheckKeys(n, p, {"pos", "dir", "diffuse", "specular", "directional", "castshadow"});
   r.Get(n, p, "pos", c.pos);
@@ -232,14 +114,14 @@ LightConfig ReadLight(const Reader& r, const YAML::Node& n, const std::string& p
   r.Get(n, p, "specular", c.specular);
   r.Get(n, p, "directional", c.directional);
   r.Get(n, p, "castshadow", c.castshadow);
-  if (c.dir.norm() < 1e-9) r.Fail(Reader::At(n, "dir"), p + ".dir", "must not be zero");
+  if (c.dir.norm() < 1e-9) r.Fail(YamlReader::At(n, "dir"), p + ".dir", "must not be zero");
   c.dir.normalize();
   r.InRange(n, p, "diffuse", c.diffuse, 0.0, 1.0);
   r.InRange(n, p, "specular", c.specular, 0.0, 1.0);
   return c;
 }
 
-ObjectConfig ReadObject(const Reader& r, const YAML::Node& n, const std::string& p) {
+ObjectConfig ReadObject(const YamlReader& r, const YAML::Node& n, const std::string& p) {
   ObjectConfig c;
   c.source_line = n.Mark().line + 1;
   r.CheckKeys(n, p, {"name", "shape", "size", "radius", "height", "mesh", "scale", "mass",
@@ -263,10 +145,10 @@ ObjectConfig ReadObject(const Reader& r, const YAML::Node& n, const std::string&
 
   // Each shape takes its own size keys and no others, so a typo never goes unnoticed.
   auto forbid = [&](const char* key) {
-    if (n[key]) r.Fail(n[key], Reader::Join(p, key), "not used by shape '" + shape + "'");
+    if (n[key]) r.Fail(n[key], YamlReader::Join(p, key), "not used by shape '" + shape + "'");
   };
   auto require = [&](const char* key) {
-    if (!n[key]) r.Fail(n, Reader::Join(p, key), "required for shape '" + shape + "'");
+    if (!n[key]) r.Fail(n, YamlReader::Join(p, key), "required for shape '" + shape + "'");
   };
   switch (c.shape) {
     case ShapeType::kBox:
@@ -274,7 +156,7 @@ ObjectConfig ReadObject(const Reader& r, const YAML::Node& n, const std::string&
       r.Get(n, p, "size", c.size);
       for (int i = 0; i < 3; ++i)
         if (!(c.size[i] > 0))
-          r.Fail(n["size"], p + ".size", "box extents must be > 0, got " + Reader::Num(c.size[i]));
+          r.Fail(n["size"], p + ".size", "box extents must be > 0, got " + YamlReader::Num(c.size[i]));
       break;
     case ShapeType::kCylinder:
       require("radius"), require("height"), forbid("size"), forbid("mesh"), forbid("scale");
@@ -339,7 +221,7 @@ ObjectConfig ReadObject(const Reader& r, const YAML::Node& n, const std::string&
   return c;
 }
 
-void ReadPlacement(const Reader& r, const YAML::Node& n, PlacementConfig& c) {
+void ReadPlacement(const YamlReader& r, const YAML::Node& n, PlacementConfig& c) {
   const std::string p = "placement";
   r.CheckKeys(n, p, {"mode", "drop_height", "margin", "settle_time", "rest_speed",
                      "rest_angular", "rest_duration", "max_penetration"});
@@ -365,7 +247,7 @@ void ReadPlacement(const Reader& r, const YAML::Node& n, PlacementConfig& c) {
   r.InRange(n, p, "max_penetration", c.max_penetration, 0.0, 0.05);
 }
 
-void ReadPhysics(const Reader& r, const YAML::Node& n, PhysicsConfig& c) {
+void ReadPhysics(const YamlReader& r, const YAML::Node& n, PhysicsConfig& c) {
   const std::string p = "physics";
   r.CheckKeys(n, p, {"timestep", "integrator", "cone", "impratio", "iterations"});
   r.Get(n, p, "timestep", c.timestep);
@@ -394,7 +276,7 @@ Eigen::Vector3d LocalHalfExtents(const ObjectConfig& o) {
   return Eigen::Vector3d::Zero();
 }
 
-void ReadPick(const Reader& r, const YAML::Node& n, PickConfig& c) {
+void ReadPick(const YamlReader& r, const YAML::Node& n, PickConfig& c) {
   const std::string p = "pick";
   r.CheckKeys(n, p, {"pregrasp_offset", "open_clearance", "grip_force", "lift_height", "min_lift",
                      "retreat_distance", "hold_time", "joint_speed_scale", "approach_speed",
@@ -432,7 +314,7 @@ void ReadPick(const Reader& r, const YAML::Node& n, PickConfig& c) {
   r.Positive(n, p, "capture_timeout", c.capture_timeout);
 }
 
-void ReadScoring(const Reader& r, const YAML::Node& n, ScoreConfig& c) {
+void ReadScoring(const YamlReader& r, const YAML::Node& n, ScoreConfig& c) {
   const std::string p = "scoring";
   r.CheckKeys(n, p, {"min_lift", "push_limit"});
   r.Get(n, p, "min_lift", c.min_lift);
@@ -445,7 +327,7 @@ void ReadScoring(const Reader& r, const YAML::Node& n, ScoreConfig& c) {
 
 Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path& file) {
   Scenario s;
-  Reader r(file, &s.lines);
+  YamlReader r(file, &s.lines);
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -517,18 +399,18 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
           if (std::abs(c[k]) + ext[k] > interior_half[k] + tol)
             r.Fail(objects[i]["pose"], p + ".pose",
                    "object '" + o.name + "' does not fit inside the bin at this pose (axis " +
-                       "xyz"[k] + " reaches " + Reader::Num(std::abs(c[k]) + ext[k]) +
+                       "xyz"[k] + " reaches " + YamlReader::Num(std::abs(c[k]) + ext[k]) +
                        " m from the bin centre, interior half size " +
-                       Reader::Num(interior_half[k]) + " m)");
+                       YamlReader::Num(interior_half[k]) + " m)");
       } else {
         const double d = 2 * h.norm();
         const double room = std::min({rk.bin_width, rk.bin_depth}) - 2 * s.placement.margin;
         if (d > room || d > rk.bin_height - s.placement.drop_height)
           r.Fail(objects[i], p,
-                 "object '" + o.name + "' (bounding diameter " + Reader::Num(d) +
+                 "object '" + o.name + "' (bounding diameter " + YamlReader::Num(d) +
                      " m) does not fit in the bin to be placed at random (bin " +
-                     Reader::Num(rk.bin_depth) + " x " + Reader::Num(rk.bin_width) + " x " +
-                     Reader::Num(rk.bin_height) + " m)");
+                     YamlReader::Num(rk.bin_depth) + " x " + YamlReader::Num(rk.bin_width) + " x " +
+                     YamlReader::Num(rk.bin_height) + " m)");
       }
     }
     s.objects.push_back(std::move(o));
