@@ -1,0 +1,422 @@
+#include "sim/perception_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "pipeline/check.h"
+#include "pipeline/random.h"
+#include "sim/depth_noise.h"
+#include "sim/renderer.h"
+#include "sim/scene.h"
+#include "sim/sim_state.h"
+#include "sim/yaml_reader.h"
+
+namespace pb {
+
+PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
+  PerceptionSuite s;
+  s.file = file;
+  s.name = file.stem().string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::BadFile&) {
+    throw InputError(file.string() + ": cannot read the perception suite");
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  YamlReader r(file, &s.lines);
+  r.CheckKeys(root, "", {"name", "description", "library", "seed", "noise", "single_poses",
+                         "clutter_frames", "clutter_objects", "min_visible_pixels", "gmm_model",
+                         "train_frames"});
+  std::string description, library, model;
+  int seed = 0;
+  r.Get(root, "", "name", s.name);
+  r.Get(root, "", "description", description);
+  r.Get(root, "", "library", library);
+  r.Get(root, "", "seed", seed);
+  r.Get(root, "", "noise", s.noise);
+  r.Get(root, "", "single_poses", s.single_poses);
+  r.Get(root, "", "clutter_frames", s.clutter_frames);
+  r.Get(root, "", "clutter_objects", s.clutter_objects);
+  r.Get(root, "", "min_visible_pixels", s.min_visible_pixels);
+  r.Get(root, "", "gmm_model", model);
+  r.Get(root, "", "train_frames", s.train_frames);
+  if (library.empty()) r.Fail(root, "library", "required: the scenario whose objects are evaluated");
+  if (model.empty()) r.Fail(root, "gmm_model", "required: the GMM model file");
+  if (seed < 0) r.Fail(root["seed"], "seed", "must be >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
+  try {
+    ParseDepthNoiseProfile(s.noise);
+  } catch (const std::exception& e) {
+    r.Fail(root["noise"], "noise", e.what());
+  }
+  auto at_least = [&](const char* key, int v, int lo) {
+    if (v < lo) r.Fail(YamlReader::At(root, key), key, "must be >= " + std::to_string(lo) +
+                                                           ", got " + std::to_string(v));
+  };
+  at_least("single_poses", s.single_poses, 0);
+  at_least("clutter_frames", s.clutter_frames, 0);
+  at_least("clutter_objects", s.clutter_objects, 0);
+  at_least("min_visible_pixels", s.min_visible_pixels, 1);
+  at_least("train_frames", s.train_frames, 1);
+  const auto dir = file.parent_path();
+  s.library = (dir / library).lexically_normal();
+  s.gmm_model = (dir / model).lexically_normal();
+  if (!std::filesystem::exists(s.library))
+    r.Fail(root["library"], "library", "no such scenario file: " + s.library.string());
+  return s;
+}
+
+namespace {
+
+PrimitiveShape ToPrimitive(ShapeType t) {
+  switch (t) {
+    case ShapeType::kBox: return PrimitiveShape::kBox;
+    case ShapeType::kCylinder: return PrimitiveShape::kCylinder;
+    case ShapeType::kSphere: return PrimitiveShape::kSphere;
+    case ShapeType::kMesh: return PrimitiveShape::kUnknown;
+  }
+  return PrimitiveShape::kUnknown;
+}
+
+std::uint64_t FrameSeed(std::uint64_t suite_seed, FramePurpose purpose, int kind, int object,
+                        int index) {
+  const std::uint64_t key = (static_cast<std::uint64_t>(kind) << 48) ^
+                            (static_cast<std::uint64_t>(object + 1) << 24) ^
+                            static_cast<std::uint64_t>(index);
+  return MixSeed(MixSeed(MixSeed(suite_seed) ^ static_cast<std::uint64_t>(purpose)) ^ key);
+}
+
+// Settles `scenario` with `seed`, renders the wrist camera with the suite's noise.
+EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
+                           const PerceptionSuite& suite) {
+  auto scene = SimScene::Build(scenario);
+  SimState state(scene);
+  PlaceAndSettle(state, seed);
+  Renderer renderer(*scene);
+  std::mt19937_64 light_rng = DeriveRng(seed, RngStream::kLights);
+  EvalFrame f;
+  f.seed = seed;
+  f.frame = renderer.Render(state, scene->wrist_camera_id(), VaryLights(scenario, light_rng));
+  std::mt19937_64 noise_rng = DeriveRng(seed, RngStream::kDepthNoise);
+  ApplyDepthNoise(ParseDepthNoiseProfile(suite.noise), KinectV1NoiseConfig{}, f.frame.intrinsics,
+                  f.frame.rgb, f.frame.depth, noise_rng);
+  f.truth = ComputeTruth(state, f.frame);
+  for (std::size_t k = 0; k < scene->objects().size(); ++k) {
+    const SceneObject& o = scene->objects()[k];
+    f.instance_ids[o.name] = static_cast<int>(k) + 1;
+    const ObjectTruth& t = f.truth[k];
+    if (t.visible_pixels >= suite.min_visible_pixels && ToPrimitive(o.shape) != PrimitiveShape::kUnknown)
+      f.targets.push_back({o.name, ToPrimitive(o.shape), static_cast<int>(k) + 1, t.visible_pixels});
+  }
+  return f;
+}
+
+Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int pose) {
+  Scenario s = library;
+  ObjectConfig o = library.objects[object];
+  o.pose.reset();
+  s.objects = {o};
+  s.target = o.name;
+  if (pose % 2 == 0) {
+    s.placement.mode = PlacementMode::kPacked;
+    s.placement.margin = std::max(s.placement.margin, 0.06);
+  } else {
+    s.placement.mode = PlacementMode::kDrop;
+  }
+  s.name = library.name + "/" + o.name;
+  return s;
+}
+
+Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed) {
+  Scenario s = library;
+  const int n = static_cast<int>(library.objects.size());
+  if (count > 0 && count < n) {
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::mt19937_64 rng = DeriveRng(seed, RngStream::kTarget, 17);
+    std::shuffle(order.begin(), order.end(), rng);
+    order.resize(count);
+    std::sort(order.begin(), order.end());  // keep the library's order
+    s.objects.clear();
+    for (int i : order) s.objects.push_back(library.objects[i]);
+  }
+  for (auto& o : s.objects) o.pose.reset();
+  s.placement.mode = PlacementMode::kDrop;
+  s.target = "random";
+  return s;
+}
+
+}  // namespace
+
+void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
+                       const std::function<void(const EvalFrame&)>& visit) {
+  const Scenario library = LoadScenario(suite.library);
+  const int n = static_cast<int>(library.objects.size());
+  const int singles = purpose == FramePurpose::kEvaluate ? suite.single_poses
+                                                         : (frames_per_object + 1) / 2;
+  for (int oi = 0; oi < n; ++oi) {
+    for (int p = 0; p < singles; ++p) {
+      const Scenario s = SingleObjectScenario(library, static_cast<std::size_t>(oi), p);
+      EvalFrame f = RenderSuiteFrame(s, FrameSeed(suite.seed, purpose, 1, oi, p), suite);
+      f.kind = "single";
+      f.pose = p % 2 == 0 ? "upright" : "lying";
+      f.index = oi * singles + p;
+      visit(f);
+    }
+  }
+  if (purpose == FramePurpose::kEvaluate) {
+    for (int i = 0; i < suite.clutter_frames; ++i) {
+      const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
+      EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+      f.kind = "clutter";
+      f.pose = "pile";
+      f.index = i;
+      visit(f);
+    }
+    return;
+  }
+  // Training: cluttered frames until every object was visible in its share of them (a cap
+  // keeps an object that hides under the others from looping for ever).
+  const int want = frames_per_object - singles;
+  if (want <= 0 || n < 2) return;
+  std::map<std::string, int> seen;
+  const int per_frame = suite.clutter_objects > 0 ? std::min(suite.clutter_objects, n) : n;
+  const int cap = 3 * (want * n + per_frame - 1) / per_frame + 3;
+  for (int i = 0; i < cap; ++i) {
+    bool done = true;
+    for (const auto& o : library.objects) done = done && seen[o.name] >= want;
+    if (done) break;
+    const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
+    EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+    f.kind = "clutter";
+    f.pose = "pile";
+    f.index = i;
+    for (const auto& t : f.targets) ++seen[t.name];
+    visit(f);
+  }
+}
+
+namespace {
+
+// Signed distance (m) from p (object frame) to the object's surface; negative inside.
+double SignedDistance(const ObjectTruth& o, const Eigen::Vector3d& p) {
+  switch (o.shape) {
+    case ShapeType::kSphere: return p.norm() - o.size.x() / 2;
+    case ShapeType::kCylinder: {
+      const double dr = std::hypot(p.x(), p.y()) - o.size.x() / 2;
+      const double dz = std::abs(p.z()) - o.size.z() / 2;
+      return std::min(std::max(dr, dz), 0.0) +
+             std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+    }
+    case ShapeType::kBox:
+    case ShapeType::kMesh: {  // a mesh by its bounding box
+      const Eigen::Vector3d q = p.cwiseAbs() - o.size / 2;
+      return std::min(q.maxCoeff(), 0.0) + q.cwiseMax(0.0).norm();
+    }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Full extent of the object along unit direction d (object frame).
+double Span(const ObjectTruth& o, const Eigen::Vector3d& d) {
+  switch (o.shape) {
+    case ShapeType::kSphere: return o.size.x();
+    case ShapeType::kCylinder:
+      return o.size.x() * std::hypot(d.x(), d.y()) + o.size.z() * std::abs(d.z());
+    default: return o.size.cwiseProduct(d.cwiseAbs()).sum();
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> CheckHandleAgainstTruth(const GraspHandle& handle,
+                                                   const std::string& target,
+                                                   const std::vector<ObjectTruth>& truth,
+                                                   const GripperSpec& gripper, double tolerance) {
+  const ObjectTruth* t = nullptr;
+  for (const auto& o : truth)
+    if (o.name == target) t = &o;
+  if (!t) return "target " + target + " is not in the truth";
+  const Eigen::Isometry3d X_OB = t->X_BO.inverse();
+  const Eigen::Vector3d p_O = X_OB * handle.position();
+  const double sd = SignedDistance(*t, p_O);
+  if (sd > tolerance) {
+    std::ostringstream os;
+    os << "tool centre " << std::fixed << std::setprecision(3) << sd << " m outside the target";
+    return os.str();
+  }
+  const Eigen::Vector3d y_O = X_OB.linear() * handle.closing();
+  const double span = Span(*t, y_O.normalized());
+  if (span >= gripper.max_opening) {
+    std::ostringstream os;
+    os << "target spans " << std::fixed << std::setprecision(3) << span
+       << " m along the closing axis, the gripper opens " << gripper.max_opening << " m";
+    return os.str();
+  }
+  // The open fingers (opening: the span plus 2 cm, at most D) must not reach into any object,
+  // the target included (a handle off the target's middle puts a finger into it).
+  const double opening = std::min(gripper.max_opening, span + 0.02);
+  for (int side : {-1, 1}) {
+    for (int ix = -1; ix <= 1; ++ix)
+      for (int iy = -1; iy <= 1; ++iy)
+        for (int iz = -2; iz <= 2; ++iz) {
+          const Eigen::Vector3d p_T(ix * gripper.finger_width / 2,
+                                    side * (opening / 2 + (iy + 1) * gripper.finger_thickness / 2),
+                                    iz * gripper.finger_depth / 4);
+          const Eigen::Vector3d p_B = handle.X_BT * p_T;
+          for (const auto& o : truth) {
+            const double d = SignedDistance(o, o.X_BO.inverse() * p_B);
+            if (d < -0.002) return "a finger reaches into " + o.name;
+          }
+        }
+  }
+  return std::nullopt;
+}
+
+double Percentile(std::vector<double> v, double percent) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double pos = percent / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
+                                   const std::string& variant) {
+  using nlohmann::json;
+  const std::vector<PrimitiveShape> shapes = {PrimitiveShape::kBox, PrimitiveShape::kCylinder,
+                                              PrimitiveShape::kSphere};
+  json j;
+  j["variant"] = variant;
+  j["samples"] = samples.size();
+  // Table I/II: per object, single-object frames.
+  std::map<std::string, json> objects;
+  for (const auto& s : samples) {
+    if (s.kind != "single") continue;
+    json& o = objects[s.object];
+    if (o.is_null()) {
+      o = {{"true_shape", ToString(s.true_shape)}, {"frames", 0}, {"correct", 0}};
+      for (auto sh : shapes) o["detected"][ToString(sh)] = 0;
+      o["detected"]["unknown"] = 0;
+    }
+    o["frames"] = o["frames"].get<int>() + 1;
+    const std::string d = ToString(s.detected_shape);
+    o["detected"][d] = o["detected"][d].get<int>() + 1;
+    if (s.primitive_ok) o["correct"] = o["correct"].get<int>() + 1;
+  }
+  double acc_sum = 0;
+  int correct = 0, frames = 0;
+  for (auto& [name, o] : objects) {
+    o["accuracy"] = o["correct"].get<double>() / o["frames"].get<double>();
+    acc_sum += o["accuracy"].get<double>();
+    correct += o["correct"].get<int>();
+    frames += o["frames"].get<int>();
+    j["objects"][name] = o;
+  }
+  j["shape_accuracy_mean_per_object"] = objects.empty() ? 0.0 : acc_sum / static_cast<double>(objects.size());
+  j["shape_accuracy_frames"] = frames ? static_cast<double>(correct) / frames : 0.0;
+  // Confusion matrix over all single-object frames: true -> detected.
+  for (const auto& s : samples) {
+    if (s.kind != "single") continue;
+    auto& cell = j["confusion"][ToString(s.true_shape)][ToString(s.detected_shape)];
+    cell = (cell.is_null() ? 0 : cell.get<int>()) + 1;
+  }
+  // Table III: P and H per shape, single vs cluttered.
+  for (const char* kind : {"single", "clutter"}) {
+    for (auto sh : shapes) {
+      int n = 0, p = 0, h = 0, det = 0;
+      for (const auto& s : samples) {
+        if (s.kind != kind || s.true_shape != sh) continue;
+        ++n;
+        p += s.primitive_ok;
+        h += s.handle_ok;
+        det += s.detected;
+      }
+      j["table3"][kind][ToString(sh)] = {
+          {"n", n}, {"detected", det},
+          {"P", n ? static_cast<double>(p) / n : 0.0},
+          {"H", n ? static_cast<double>(h) / n : 0.0}};
+    }
+  }
+  // Latency per stage and in all.
+  std::map<std::string, std::vector<double>> stage;
+  std::vector<std::string> order;
+  std::vector<double> total;
+  for (const auto& s : samples) {
+    for (const auto& [name, sec] : s.stage_seconds) {
+      if (!stage.count(name)) order.push_back(name);
+      stage[name].push_back(sec * 1e3);
+    }
+    total.push_back(s.total_seconds * 1e3);
+  }
+  json lat = json::array();
+  for (const auto& name : order)
+    lat.push_back({{"stage", name}, {"median_ms", Percentile(stage[name], 50)},
+                   {"p95_ms", Percentile(stage[name], 95)}});
+  lat.push_back({{"stage", "total"}, {"median_ms", Percentile(total, 50)},
+                 {"p95_ms", Percentile(total, 95)}});
+  j["latency"] = lat;
+  // Why handles failed, counted.
+  std::map<std::string, int> reasons;
+  for (const auto& s : samples)
+    if (!s.handle_ok) {
+      std::string r = s.reason.substr(0, s.reason.find(':'));
+      ++reasons[r.empty() ? "?" : r];
+    }
+  j["handle_failures"] = reasons;
+  return j;
+}
+
+std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries) {
+  std::ostringstream md;
+  md << std::fixed << std::setprecision(1);
+  auto pct = [](double v) { return v * 100.0; };
+  for (const auto& s : summaries) {
+    md << "## Variant `" << s["variant"].get<std::string>() << "`\n\n";
+    md << "### Shape detection, single objects (paper Tables I and II)\n\n";
+    md << "| object | truth | frames | #box | #cylinder | #sphere | #none | % correct |\n";
+    md << "|---|---|---|---|---|---|---|---|\n";
+    if (s.contains("objects"))
+      for (const auto& [name, o] : s["objects"].items())
+        md << "| " << name << " | " << o["true_shape"].get<std::string>() << " | "
+           << o["frames"].get<int>() << " | " << o["detected"]["box"].get<int>() << " | "
+           << o["detected"]["cylinder"].get<int>() << " | " << o["detected"]["sphere"].get<int>()
+           << " | " << o["detected"]["unknown"].get<int>() << " | "
+           << pct(o["accuracy"].get<double>()) << " |\n";
+    md << "| **mean accuracy per object** | | | | | | | **"
+       << pct(s["shape_accuracy_mean_per_object"].get<double>()) << "** |\n\n";
+    md << "### Primitive (P) and handle (H) detection, % (paper Table III)\n\n";
+    md << "| scene | box P | box H | cylinder P | cylinder H | sphere P | sphere H | n (box/cyl/sph) |\n";
+    md << "|---|---|---|---|---|---|---|---|\n";
+    for (const char* kind : {"single", "clutter"}) {
+      const auto& t = s["table3"][kind];
+      md << "| " << kind;
+      for (const char* sh : {"box", "cylinder", "sphere"})
+        md << " | " << pct(t[sh]["P"].get<double>()) << " | " << pct(t[sh]["H"].get<double>());
+      md << " | " << t["box"]["n"].get<int>() << "/" << t["cylinder"]["n"].get<int>() << "/"
+         << t["sphere"]["n"].get<int>() << " |\n";
+    }
+    md << "\n### Latency per frame and target, ms\n\n| stage | median | 95th percentile |\n|---|---|---|\n";
+    md << std::setprecision(2);
+    for (const auto& l : s["latency"])
+      md << "| " << l["stage"].get<std::string>() << " | " << l["median_ms"].get<double>() << " | "
+         << l["p95_ms"].get<double>() << " |\n";
+    md << std::setprecision(1);
+    if (!s["handle_failures"].empty()) {
+      md << "\n### Why H failed (count)\n\n| reason | count |\n|---|---|\n";
+      for (const auto& [r, n] : s["handle_failures"].items())
+        md << "| " << r << " | " << n.get<int>() << " |\n";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
+}  // namespace pb

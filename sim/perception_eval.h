@@ -1,0 +1,106 @@
+// Perception evaluation without the arm: a perception suite renders frames of single objects
+// in several poses and of cluttered bins, with the truth, so that a perception planner can be
+// scored on shape (P) and handle (H) detection and timed stage by stage (the layout of the
+// GMM grasp-handle paper's Tables I-III). `pickbench train-gmm` and `pickbench
+// eval-perception` are built on it.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pipeline/planner.h"
+#include "pipeline/rg2_geometry.h"
+#include "sim/scenario.h"
+#include "sim/truth.h"
+
+namespace pb {
+
+// scenarios/perception_suite.yaml; keys documented in scenarios/README.md.
+struct PerceptionSuite {
+  std::filesystem::path file;
+  std::string name;
+  std::filesystem::path library;  // scenario whose objects are evaluated (resolved path)
+  std::uint64_t seed = 0;
+  std::string noise = "kinect_v1";
+  int single_poses = 6;      // frames per object alone: even poses upright, odd lying (dropped)
+  int clutter_frames = 12;   // frames of cluttered bins
+  int clutter_objects = 5;   // objects per cluttered bin, chosen by the seed (0: all)
+  int min_visible_pixels = 300;  // a target must show at least this many pixels to count
+  std::filesystem::path gmm_model;  // model file that train-gmm writes (resolved path)
+  int train_frames = 150;           // train-gmm: frames per object (the paper's 150)
+  std::map<std::string, int> lines;  // key -> line, for errors
+};
+
+PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file);
+
+// Frames are drawn from disjoint seed streams for training and evaluation.
+enum class FramePurpose { kEvaluate = 0, kTrain = 1 };
+
+struct EvalTarget {
+  std::string name;
+  PrimitiveShape shape = PrimitiveShape::kUnknown;
+  int instance_id = 0;     // value in the frame's instance mask
+  int visible_pixels = 0;
+};
+
+struct EvalFrame {
+  std::string kind;        // "single" or "clutter"
+  std::string pose;        // single: "upright" or "lying"; clutter: "pile"
+  int index = 0;           // frame index within its kind
+  std::uint64_t seed = 0;
+  RgbdFrame frame;         // with the suite's depth noise applied
+  std::vector<ObjectTruth> truth;  // every object of the scene
+  std::map<std::string, int> instance_ids;  // object name -> instance mask value
+  std::vector<EvalTarget> targets;  // objects that show at least min_visible_pixels
+};
+
+// Renders the suite's frames one at a time and hands each to `visit` (frames are large, so
+// they are not kept). Evaluation: single_poses frames per object, then clutter_frames.
+// Training: `frames_per_object` frames per object, half alone, half in clutter, counting
+// each visible object of a cluttered frame. Deterministic in the suite seed.
+void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
+                       const std::function<void(const EvalFrame&)>& visit);
+
+// Checks a grasp handle against the truth of the scene: the tool centre inside the target
+// (within `tolerance` of its surface), the target's span along the closing axis below the
+// gripper's opening, and the open fingers clear of every other object. Returns the reason it
+// is not valid, or nullopt when it is.
+std::optional<std::string> CheckHandleAgainstTruth(const GraspHandle& handle,
+                                                   const std::string& target,
+                                                   const std::vector<ObjectTruth>& truth,
+                                                   const GripperSpec& gripper,
+                                                   double tolerance = 0.015);
+
+// One target of one frame run through a planner.
+struct PerceptionSample {
+  std::string kind, pose, object;
+  int frame = 0;
+  PrimitiveShape true_shape = PrimitiveShape::kUnknown;
+  PrimitiveShape detected_shape = PrimitiveShape::kUnknown;
+  bool detected = false;      // the detector found the target
+  bool primitive_ok = false;  // P: the detected shape is the true one
+  bool handle_ok = false;     // H: the best handle is valid against the truth
+  int handles = 0;
+  std::string reason;         // no handle / invalid handle reason
+  std::vector<std::pair<std::string, double>> stage_seconds;
+  double total_seconds = 0;
+};
+
+// Aggregates: confusion matrix and accuracy per object (Tables I/II), P and H per shape for
+// single and cluttered scenes (Table III), latency per stage (median, 95th percentile).
+nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
+                                   const std::string& variant);
+// Markdown tables of one or more summaries (one per planner variant).
+std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries);
+
+// The sample's percentile (0-100) by linear interpolation; NaN for no values.
+double Percentile(std::vector<double> values, double percent);
+
+}  // namespace pb
