@@ -90,7 +90,7 @@ td.num { text-align: right; white-space: nowrap; }
 .ci { color: #666; font-size: 12px; }
 tr.failed td { background: #fdecea; }
 .note { color: #555; font-size: 13px; max-width: 1100px; }
-.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(300px, 1fr)); gap: 12px; }
+.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(260px, 1fr)); gap: 12px; }
 figure { margin: 0; border: 1px solid #ddd; border-radius: 4px; overflow: hidden; background: #fafafa; }
 figure img { display: block; width: 100%; height: auto; }
 figcaption { padding: 4px 8px; font-size: 12px; }
@@ -118,7 +118,7 @@ std::string BarChart(const Summary& s) {
   groups.push_back(kAll);
 
   const int bar = 34, bar_gap = 6, group_gap = 40;
-  const int left = 56, right = 20, top = 34, plot_h = 240, bottom = 44;
+  const int left = 56, right = 20, top = 48, plot_h = 240, bottom = 36;
   const int group_w = int(planners.size()) * (bar + bar_gap) - bar_gap;
   const int width = std::max(520, left + right + int(groups.size()) * (group_w + group_gap));
   const int height = top + plot_h + bottom;
