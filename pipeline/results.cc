@@ -304,12 +304,15 @@ Summary Summarize(const std::vector<nlohmann::json>& records, const SuccessThres
   parsed.reserve(records.size());
   for (std::size_t i = 0; i < records.size(); ++i) {
     std::string where = "record " + std::to_string(i + 1);
+    // Name the record by what it has of its key, for people to find it in trials.jsonl.
     if (records[i].is_object()) {
-      const nlohmann::json* s = Find(records[i], "scenario");
-      const nlohmann::json* t = Find(records[i], "trial");
-      if (s && s->is_string()) where += " (scenario '" + s->get<std::string>() + "'";
-      if (s && s->is_string() && t && t->is_number_integer()) where += ", trial " + t->dump();
-      if (s && s->is_string()) where += ")";
+      std::string key;
+      for (const char* k : {"scenario", "planner", "trial", "pick"}) {
+        const nlohmann::json* v = Find(records[i], k);
+        if (!v || !(v->is_string() || v->is_number_integer())) continue;
+        key += (key.empty() ? "" : ", ") + std::string(k) + " " + (v->is_string() ? "'" + v->get<std::string>() + "'" : v->dump());
+      }
+      if (!key.empty()) where += " (" + key + ")";
     }
     parsed.push_back(ParseTrialRecord(records[i], where));
   }

@@ -101,7 +101,7 @@ TEST(ParseTrialRecord, NamesTheRecordAndKey) {
     Summarize(std::vector<json>{Record("a", 1, "p", "success"), r}, {});
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("record 2 (scenario 'a', trial 0): key 'outcome': missing"),
+    EXPECT_NE(std::string(e.what()).find("record 2 (scenario 'a', planner 'p', trial 0, pick 0): key 'outcome': missing"),
               std::string::npos)
         << e.what();
   }
@@ -341,10 +341,7 @@ TEST(Summarize, OrderDoesNotMatterSoShardsMergeToTheSameSummary) {
 TEST(Writers, SummaryJsonMarkdownAndJUnit) {
   SuccessThresholds t;
   t.per_scenario["single_box"] = 0.8;
-  std::vector<json> v = PairedSet();
-  v[2]["scenario"] = "single_box";
-  v[2]["message"] = "a <tag> & \"quote\"";
-  const Summary s = Summarize(v, t);
+  const Summary s = Summarize(PairedSet(), t);
   const json j = SummaryToJson(s);
   EXPECT_EQ(j["by_planner"]["alpha"]["overall"]["successes"], 13);
   EXPECT_EQ(j["by_planner"]["alpha"]["table3"]["pick_success_H"]["cluttered"]["sphere"]["trials"], 3);
@@ -369,6 +366,13 @@ TEST(Writers, SummaryJsonMarkdownAndJUnit) {
             std::string::npos)
       << xml;
   EXPECT_EQ(std::count(xml.begin(), xml.end(), '<') - std::count(xml.begin(), xml.end(), '>'), 0);
+
+  // Names are escaped in the XML.
+  SuccessThresholds all;
+  all.command_line = 1.0;
+  const std::string odd = JUnitXml(Summarize(std::vector<json>{Record("a<b&\"c\"", 0, "p'q", "missed")}, all));
+  EXPECT_NE(odd.find("<testcase name=\"a&lt;b&amp;&quot;c&quot;\" classname=\"pickbench.p&apos;q\""), std::string::npos) << odd;
+  EXPECT_EQ(odd.find("a<b"), std::string::npos);
 
   const auto dir = testing::ScratchDir("results_writers");
   WriteSummaryJson(s, dir / "summary.json");
