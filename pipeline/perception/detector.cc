@@ -1,0 +1,32 @@
+#include "pipeline/perception/detector_factory.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include "pipeline/check.h"
+
+namespace pb {
+
+std::vector<std::string> DetectorNames() { return {"histogram", "truth_box"}; }
+
+std::unique_ptr<Detector> MakeDetector(const std::string& name, const DetectorOptions& options) {
+  if (name == "truth_box") {
+    if (options.instance_ids.empty())
+      throw InputError("detector 'truth_box': no target instance ids given (the simulator "
+                       "provides them; a real camera cannot use this detector)");
+    return std::make_unique<TruthBoxDetector>(options.instance_ids, options.truth_box);
+  }
+  if (name == "histogram") {
+    if (options.histogram_model.empty())
+      throw InputError("detector 'histogram': no model file given (train one first)");
+    return std::make_unique<HistogramDetector>(
+        HistogramDetectorModel::Load(options.histogram_model), options.histogram);
+  }
+  std::ostringstream os;
+  os << "unknown detector '" << name << "' (known:";
+  for (const auto& n : DetectorNames()) os << " " << n;
+  os << ")";
+  throw InputError(os.str());
+}
+
+}  // namespace pb
