@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <map>
 #include <set>
+#include <tuple>
 #include <sstream>
 
 #include "pipeline/check.h"
@@ -312,20 +314,35 @@ std::string ImageHtml(const TrialRecord& r, const std::filesystem::path& out_dir
 
 std::string Gallery(const std::vector<TrialRecord>& input, const std::filesystem::path& out_dir,
                     const ReportOptions& o) {
-  std::vector<TrialRecord> recs = input;
-  // Failures first, then successes; each in the canonical order.
-  std::stable_sort(recs.begin(), recs.end(), [](const TrialRecord& a, const TrialRecord& b) {
-    return std::make_tuple(a.success(), a.scenario, a.planner, a.trial, a.pick) <
-           std::make_tuple(b.success(), b.scenario, b.planner, b.trial, b.pick);
-  });
-  const std::size_t failures = std::count_if(recs.begin(), recs.end(), [](const TrialRecord& r) { return !r.success(); });
-  const std::size_t shown = std::min<std::size_t>(recs.size(), o.max_gallery);
+  // Failures first, then successes. Within each, take the records of every (scenario,
+  // planner) in turn, so that a capped gallery still shows each of them.
+  std::vector<const TrialRecord*> order;
+  for (const bool success : {false, true}) {
+    std::map<std::pair<std::string, std::string>, std::vector<const TrialRecord*>> groups;
+    for (const auto& r : input)
+      if (r.success() == success) groups[{r.scenario, r.planner}].push_back(&r);
+    for (auto& [key, g] : groups)
+      std::sort(g.begin(), g.end(), [](const TrialRecord* a, const TrialRecord* b) {
+        return std::tie(a->trial, a->pick) < std::tie(b->trial, b->pick);
+      });
+    for (std::size_t round = 0;; ++round) {
+      bool any = false;
+      for (const auto& [key, g] : groups)
+        if (round < g.size()) {
+          order.push_back(g[round]);
+          any = true;
+        }
+      if (!any) break;
+    }
+  }
+  const std::size_t failures = std::count_if(input.begin(), input.end(), [](const TrialRecord& r) { return !r.success(); });
+  const std::size_t shown = std::min<std::size_t>(order.size(), o.max_gallery);
   std::ostringstream h;
-  h << "<h2>Trials</h2>\n<p class=\"note\">Showing " << shown << " of " << recs.size() << " records (" << failures
-    << " failures), failures first. Each image is the captured colour frame with the executed handle drawn.</p>\n";
+  h << "<h2>Trials</h2>\n<p class=\"note\">Showing " << shown << " of " << input.size() << " records (" << failures
+    << " failures), failures first, each scenario and planner in turn. Each image is the captured colour frame with the executed handle drawn.</p>\n";
   h << "<div class=\"gallery\">\n";
   for (std::size_t i = 0; i < shown; ++i) {
-    const TrialRecord& r = recs[i];
+    const TrialRecord& r = *order[i];
     h << "<figure>" << ImageHtml(r, out_dir, o) << "<figcaption><b>" << H(r.scenario) << "</b> trial " << r.trial;
     if (r.declutter) h << " pick " << r.pick;
     h << " &middot; " << H(r.planner) << " &middot; <span class=\"outcome " << (r.success() ? "success" : "failure")

@@ -83,6 +83,27 @@ TEST(ReportHtml, SelfContainedFailuresFirstAndCapped) {
   EXPECT_THROW(ReportHtml(s, recs, dir, o), CheckError);
 }
 
+TEST(ReportHtml, CappedGalleryShowsEveryScenarioAndPlanner) {
+  std::vector<json> recs;
+  for (const std::string sc : {"s1", "s2", "s3"})
+    for (const std::string p : {"pa", "pb"})
+      for (int i = 0; i < 10; ++i) recs.push_back(Record(sc, i, p, i == 9 && sc == "s3" ? "missed" : "success", "box", nullptr));
+  ReportOptions o;
+  o.max_gallery = 8;
+  const std::string html = ReportHtml(Summarize(recs, {}), recs, testing::ScratchDir("report_cap"), o);
+  // The two failures (trial 9 of s3 for both planners), then trial 0 of each of the six
+  // (scenario, planner).
+  const auto failure = html.find("<b>s3</b> trial 9 &middot; pa");
+  ASSERT_NE(failure, std::string::npos);
+  for (const std::string sc : {"s1", "s2", "s3"})
+    for (const std::string p : {"pa", "pb"}) {
+      const auto at = html.find("<b>" + sc + "</b> trial 0 &middot; " + p);
+      EXPECT_NE(at, std::string::npos) << sc << " " << p;
+      EXPECT_GT(at, failure);
+    }
+  EXPECT_EQ(html.find("</b> trial 1 "), std::string::npos);
+}
+
 TEST(WriteResults, WritesEveryFile) {
   const auto dir = testing::ScratchDir("write_results");
   std::vector<json> recs = {Record("a", 0, "p", "success", "box", nullptr),
