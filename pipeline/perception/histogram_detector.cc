@@ -46,6 +46,8 @@ void ValidateBlobParams(const BlobParams& p) {
   if (!(p.ransac_threshold > 0.0)) bad("ransac_threshold must be > 0");
   if (!(p.plane_tolerance > 0.0)) bad("plane_tolerance must be > 0");
   if (!(p.depth_jump > 0.0)) bad("depth_jump must be > 0");
+  if (!(p.parallel_angle > 0.0 && p.parallel_angle < 1.5)) bad("parallel_angle must be in (0, 1.5) rad");
+  if (!(p.min_plane_separation >= 0.0)) bad("min_plane_separation must be >= 0");
   if (p.min_blob_pixels < 1) bad("min_blob_pixels must be >= 1");
   if (!(p.max_blob_fraction > 0.0 && p.max_blob_fraction <= 1.0))
     bad("max_blob_fraction must be in (0, 1]");
@@ -101,7 +103,16 @@ BlobSegmentation SegmentDepthBlobs(const RgbdFrame& frame, const BlobParams& par
       break;
     Eigen::Vector4d plane(coeffs.values[0], coeffs.values[1], coeffs.values[2], coeffs.values[3]);
     plane /= plane.head<3>().norm();
-    out.planes.push_back(plane);
+    // A plane parallel to a support plane and near it is the top of objects standing on it
+    // (or a lip of the bin): its grid points are set aside, its pixels are kept.
+    bool shelf_of_objects = false;
+    for (const auto& q : out.planes) {
+      const double cos = plane.head<3>().dot(q.head<3>());
+      const double offset = std::abs(cos > 0 ? plane[3] - q[3] : plane[3] + q[3]);
+      if (std::abs(cos) > std::cos(params.parallel_angle) && offset < params.min_plane_separation)
+        shelf_of_objects = true;
+    }
+    if (!shelf_of_objects) out.planes.push_back(plane);
     pcl::PointCloud<pcl::PointXYZ>::Ptr rest(new pcl::PointCloud<pcl::PointXYZ>);
     std::vector<char> is_inlier(grid->size(), 0);
     for (int idx : inliers.indices) is_inlier[static_cast<size_t>(idx)] = 1;
@@ -348,19 +359,21 @@ DetectResult HistogramDetector::Detect(const RgbdFrame& frame, const std::string
   for (const auto& o : model_.Objects()) templates[o] = model_.Template(o);
   const cv::Mat& tt = templates.at(target);
   double best = std::numeric_limits<double>::infinity();
-  const Blob* best_blob = nullptr;
+  cv::Rect best_box;
   double closest_any = std::numeric_limits<double>::infinity();
   std::string closest_any_other;
-  for (const Blob& b : seg.blobs) {
-    const cv::Mat mask = seg.labels(b.box) == b.label;
-    const cv::Mat h = model_.Histogram(frame.rgb(b.box), mask);
-    const double d = Distance(h, tt);
+  int candidates = 0;
+  // Scores one region (mask inside box): its distance to the target's template, and whether
+  // another object's template is nearer.
+  auto consider = [&](const cv::Rect& box, const cv::Mat& mask, const cv::Mat& hist) {
+    ++candidates;
+    const double d = Distance(hist, tt);
     std::string nearer;
     double nearer_d = d;
     if (params_.require_nearest) {
       for (const auto& [name, t] : templates) {
         if (name == target) continue;
-        const double e = Distance(h, t);
+        const double e = Distance(hist, t);
         if (e < nearer_d) {
           nearer_d = e;
           nearer = name;
@@ -373,19 +386,55 @@ DetectResult HistogramDetector::Detect(const RgbdFrame& frame, const std::string
     }
     if (d <= params_.max_distance && nearer.empty() && d < best) {
       best = d;
-      best_blob = &b;
+      // The region's own bounding box (the mask may be a part of the blob).
+      const cv::Rect r = cv::boundingRect(mask);
+      best_box = cv::Rect(box.x + r.x, box.y + r.y, r.width, r.height);
+    }
+  };
+  const cv::Mat open3 = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  for (const Blob& b : seg.blobs) {
+    const cv::Mat mask = seg.labels(b.box) == b.label;
+    const cv::Mat rgb = frame.rgb(b.box);
+    const cv::Mat h = model_.Histogram(rgb, mask);
+    consider(b.box, mask, h);
+    if (!params_.split_blobs || b.pixels < 2 * params_.blobs.min_blob_pixels) continue;
+    // Objects touching at one depth share a blob. Swain and Ballard's ratio back-projection
+    // R = min(T / H_blob, 1) marks the blob's pixels whose colour the target's template
+    // explains; its connected parts are candidates too.
+    cv::Mat ratio(h.size(), CV_32FC1);
+    for (int i = 0; i < h.rows; ++i)
+      for (int j = 0; j < h.cols; ++j) {
+        const float hb = h.at<float>(i, j);
+        ratio.at<float>(i, j) = hb > 0 ? std::min(tt.at<float>(i, j) / hb, 1.0f) : 0.0f;
+      }
+    cv::Mat hsv, back;
+    cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV_FULL);
+    const int channels[] = {0, 1};
+    const float hr[] = {0.f, 256.f}, sr[] = {0.f, 256.f};
+    const float* ranges[] = {hr, sr};
+    cv::calcBackProject(&hsv, 1, channels, ratio, back, ranges, 255.0, true);
+    cv::Mat part = (back > 255.0 * params_.split_ratio) & mask;
+    cv::morphologyEx(part, part, cv::MORPH_OPEN, open3);
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(part, labels, stats, centroids, 8, CV_32S);
+    for (int i = 1; i < n; ++i) {
+      const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+      if (area < params_.blobs.min_blob_pixels || area > 0.9 * b.pixels) continue;
+      const cv::Mat sub = labels == i;
+      consider(b.box, sub, model_.Histogram(rgb, sub));
     }
   }
-  if (best_blob == nullptr) {
+  if (best_box.area() == 0) {
     std::ostringstream os;
-    os << "histogram: none of " << seg.blobs.size() << " blobs matches '" << target
+    os << "histogram: none of " << seg.blobs.size() << " blobs (" << candidates
+       << " regions) matches '" << target
        << "' (nearest distance " << closest_any << ", max " << params_.max_distance;
     if (!closest_any_other.empty()) os << "; that blob is nearer to '" << closest_any_other << "'";
     os << ")";
     r.reason = os.str();
     return r;
   }
-  r.detection = Detection{best_blob->box, std::clamp(1.0 - best / dmax, 0.0, 1.0), target};
+  r.detection = Detection{best_box, std::clamp(1.0 - best / dmax, 0.0, 1.0), target};
   return r;
 }
 

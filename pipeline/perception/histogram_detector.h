@@ -7,7 +7,9 @@
 //      robot base frame (e.g. the bin interior, via frame.X_BC);
 //   2. the support planes - bin floor, walls, shelf - are found by RANSAC (PCL) on a sparse
 //      grid of the points, largest first, while a plane still holds plane_min_fraction of the
-//      grid points; every pixel within plane_tolerance of such a plane is removed;
+//      grid points; every pixel within plane_tolerance of such a plane is removed; a plane
+//      parallel to and within min_plane_separation of a support plane (object tops at one
+//      height) does not count;
 //   3. pixels at a depth discontinuity (a 4-neighbour more than depth_jump x z away) are
 //      removed, so that objects in front of others separate; a 3x3 opening drops specks;
 //   4. 8-connected components of what is left, at least min_blob_pixels and at most
@@ -18,6 +20,11 @@
 // of the object's pixels in training frames with truth masks; each example is normalised to
 // sum 1 and the object's template is their mean. Matching: Bhattacharyya distance (default,
 // cv::compareHist) or the paper's Euclidean distance between L2-normalised histograms.
+// Objects touching at one depth share a blob; so that one of them can still be found, the
+// parts of a blob that the target's colours explain (Swain and Ballard's ratio histogram
+// back-projection, cv::calcBackProject) are candidates too. The detection is the candidate
+// nearest to the target's template, within max_distance and (by default) nearer to it than
+// to any other object's template.
 #pragma once
 
 #include <filesystem>
@@ -40,11 +47,15 @@ struct BlobParams {
   double max_depth = 2.5;   // m
   // Keep only points inside this box of the robot base frame (m); empty: everything.
   std::optional<Eigen::AlignedBox3d> roi_B;
-  int sample_step = 4;               // px between grid points for the plane fits
+  int sample_step = 8;               // px between grid points for the plane fits
   int max_planes = 6;
   double plane_min_fraction = 0.08;  // of the grid points, for a plane to count as support
   double ransac_threshold = 0.008;   // m, RANSAC inlier distance
   double plane_tolerance = 0.012;    // m, pixels this close to a support plane are removed
+  // A plane within parallel_angle of a support plane and nearer than min_plane_separation to
+  // it (object tops at one height, a lip of the bin) is no support plane.
+  double parallel_angle = 0.17;      // rad (10 deg)
+  double min_plane_separation = 0.15;  // m
   double depth_jump = 0.02;          // relative: an edge where |dz| > depth_jump * z
   int min_blob_pixels = 150;
   double max_blob_fraction = 0.25;   // of the image; larger components are structure
@@ -119,6 +130,10 @@ struct HistogramDetectorParams {
   double max_distance = 0.6;
   // ... and, when set, no other object's template is nearer.
   bool require_nearest = true;
+  // Blobs of touching objects: also try the connected parts of a blob whose ratio
+  // back-projection min(T / H_blob, 1) of the target's template exceeds split_ratio.
+  bool split_blobs = true;
+  double split_ratio = 0.5;
 };
 
 class HistogramDetector : public Detector {
