@@ -323,6 +323,14 @@ void ReadScoring(const YamlReader& r, const YAML::Node& n, ScoreConfig& c) {
   r.InRange(n, p, "push_limit", c.push_limit, 0.0, 1.0);
 }
 
+void ReadCampaign(const YamlReader& r, const YAML::Node& n, CampaignConfig& c) {
+  const std::string p = "campaign";
+  r.CheckKeys(n, p, {"declutter", "max_picks"});
+  r.Get(n, p, "declutter", c.declutter);
+  r.Get(n, p, "max_picks", c.max_picks);
+  r.InRange(n, p, "max_picks", c.max_picks, 0, 1000);
+}
+
 }  // namespace
 
 Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path& file) {
@@ -340,7 +348,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
   if (!root.IsDefined() || root.IsNull()) r.Fail(root, "(top level)", "the file is empty");
   r.CheckKeys(root, "", {"name", "description", "seed", "rack", "robot", "camera", "lights",
                          "light_variation", "objects", "placement", "physics", "target", "pick",
-                         "scoring"});
+                         "scoring", "campaign"});
   r.Get(root, "", "name", s.name);
   r.Get(root, "", "description", s.description);
   if (const auto n = root["seed"]) {
@@ -369,6 +377,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path
   if (root["physics"]) ReadPhysics(r, root["physics"], s.physics);
   if (root["pick"]) ReadPick(r, root["pick"], s.pick);
   if (root["scoring"]) ReadScoring(r, root["scoring"], s.scoring);
+  if (root["campaign"]) ReadCampaign(r, root["campaign"], s.campaign);
 
   const auto objects = root["objects"];
   if (!objects) r.Fail(root, "objects", "a scenario needs at least one object");

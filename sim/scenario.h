@@ -154,6 +154,15 @@ struct ScoreConfig {
   double push_limit = 0.05;    // m, a non-target moved more than this before the close: collision
 };
 
+// How a campaign (`pickbench run`) uses the scenario.
+struct CampaignConfig {
+  // Clear the bin, VGN protocol: each trial is a round of picks from the same settled scene
+  // (a lifted object is removed) until the bin is clear, no grasp is found or two picks in a
+  // row fail. Every pick is one record.
+  bool declutter = false;
+  int max_picks = 0;  // picks per round at most; 0: 2 x objects + 1 (the protocol's own bound)
+};
+
 struct Scenario {
   std::filesystem::path file;  // where it was read from (for errors and mesh paths)
   std::string name;
@@ -173,6 +182,7 @@ struct Scenario {
   std::string target = "random";  // an object name, or "random" (chosen by the seed)
   PickConfig pick;                 // the pick cycle's parameters (pipeline/pick_cycle.h)
   ScoreConfig scoring;
+  CampaignConfig campaign;
 
   // Line of every key read from the file (dotted path, e.g. "placement.settle_time"), so
   // that errors found later (a settle that does not rest) can still name file and line.

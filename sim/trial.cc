@@ -1,5 +1,6 @@
 #include "sim/trial.h"
 
+#include <algorithm>
 
 #include "pipeline/check.h"
 #include "pipeline/random.h"
@@ -21,10 +22,15 @@ nlohmann::json TrialResult::ToJson() const {
   nlohmann::json j;
   j["scenario"] = scenario;
   j["trial"] = trial;
+  j["pick"] = pick;
   j["seed"] = seed;
   j["planner"] = planner;
   j["target"] = target;
   j["target_shape"] = target_shape;
+  j["detected_shape"] = detected_shape;
+  j["objects_presented"] = objects_presented;
+  j["objects_in_bin"] = objects_in_bin;
+  j["round_end"] = round_end.empty() ? nlohmann::json(nullptr) : nlohmann::json(round_end);
   j["outcome"] = outcome;
   j["stage"] = stage;
   j["message"] = message;
@@ -55,6 +61,9 @@ nlohmann::json TrialResult::ToJson() const {
                   {"perception_wall_s", perception_wall_s}, {"planning_wall_s", planning_wall_s},
                   {"execution_sim_s", execution_sim_s},   {"execution_wall_s", execution_wall_s},
                   {"total_wall_s", total_wall_s},         {"sim_time_s", sim_time_s}};
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& [name, sec] : stage_seconds) stages[name] = sec;
+  j["timings"]["stages"] = stages;
   return j;
 }
 
@@ -124,41 +133,59 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,
   return "missed";
 }
 
-TrialResult RunTrial(const std::shared_ptr<const SimScene>& scene, std::uint64_t seed,
-                     const TrialConfig& cfg, Renderer& renderer, int trial_index) {
-  const double wall0 = WallSeconds();
-  TrialResult out;
-  const Scenario& sc = scene->scenario();
-  out.scenario = sc.name;
-  out.trial = trial_index;
-  out.seed = seed;
-  out.planner = cfg.planner;
-  if (!cfg.make_planner && cfg.planner != "oracle")
-    throw InputError("unknown planner '" + cfg.planner + "' (available: oracle)");
-  const DepthNoiseProfile noise = ParseDepthNoiseProfile(cfg.noise ? *cfg.noise : sc.camera.noise);
+std::vector<std::string> BuiltInPlannerNames() { return {"oracle"}; }
 
-  SimState state(scene);
-  const SettleReport settle = PlaceAndSettle(state, seed);
-  out.settle_wall_s = WallSeconds() - wall0;
-  out.target = settle.target;
-  const int target = scene->ObjectIndex(settle.target);
-  out.target_shape = ToString(scene->objects()[target].shape);
+bool IsBuiltInPlanner(const std::string& name) {
+  const auto names = BuiltInPlannerNames();
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+namespace {
+
+InputError UnknownPlanner(const std::string& name) {
+  std::string list;
+  for (const auto& n : BuiltInPlannerNames()) list += (list.empty() ? "" : ", ") + n;
+  return InputError("unknown planner '" + name + "' (available: " + list + ")");
+}
+
+}  // namespace
+
+std::unique_ptr<GraspPlanner> MakeBuiltInPlanner(const std::string& name, const SimState& state) {
+  if (name == "oracle") return std::make_unique<OraclePlanner>(state);
+  throw UnknownPlanner(name);
+}
+
+namespace {
+
+void CheckPlanner(const TrialConfig& cfg) {
+  if (!cfg.make_planner && !IsBuiltInPlanner(cfg.planner)) throw UnknownPlanner(cfg.planner);
+}
+
+// One pick from the current, settled state: `out` arrives with the trial's identity and the
+// settle time filled in; `wall0` is when the pick's own clock started.
+TrialResult PickOnce(SimState& state, int target, std::uint64_t seed, const TrialConfig& cfg,
+                     Renderer& renderer, TrialResult out, double wall0) {
+  const SimScene& scene = state.scene();
+  const Scenario& sc = scene.scenario();
+  const DepthNoiseProfile noise = ParseDepthNoiseProfile(cfg.noise ? *cfg.noise : sc.camera.noise);
+  out.target = scene.objects()[target].name;
+  out.target_shape = ToString(scene.objects()[target].shape);
 
   SimWorld world(state, target);
   SimArm arm(world);
   SimGripper gripper(world);
-  SimCamera camera(world, renderer, scene->wrist_camera_id(), noise, seed);
+  SimCamera camera(world, renderer, scene.wrist_camera_id(), noise, seed);
   std::unique_ptr<GraspPlanner> planner =
-      cfg.make_planner ? cfg.make_planner(state) : std::make_unique<OraclePlanner>(state);
+      cfg.make_planner ? cfg.make_planner(state) : MakeBuiltInPlanner(cfg.planner, state);
   out.planner = planner->name();
-  const PickCell cell = MakePickCell(*scene);
+  const PickCell cell = MakePickCell(scene);
   std::mt19937_64 rng = DeriveRng(seed, RngStream::kPlanner);
 
   const double exec_wall0 = WallSeconds();
   const double sim0 = state.time();
   PickCycleResult cycle;
   try {
-    cycle = RunPickCycle(arm, gripper, camera, *planner, settle.target, cell, cfg.pick, rng);
+    cycle = RunPickCycle(arm, gripper, camera, *planner, out.target, cell, cfg.pick, rng);
   } catch (const SimUnstableError& e) {
     out.outcome = "sim_unstable";
     out.message = e.what();
@@ -176,6 +203,8 @@ TrialResult RunTrial(const std::shared_ptr<const SimScene>& scene, std::uint64_t
   out.handles = static_cast<int>(cycle.plan.handles.size());
   out.handle_index = cycle.chosen_index;
   out.rejections = cycle.rejections;
+  out.detected_shape = ToString(cycle.plan.detected_shape);
+  out.stage_seconds = cycle.plan.stage_seconds;
   out.capture_wall_s = cycle.capture_wall_s;
   out.perception_wall_s = cycle.perception_wall_s;
   out.planning_wall_s = cycle.selection_wall_s;
@@ -184,6 +213,135 @@ TrialResult RunTrial(const std::shared_ptr<const SimScene>& scene, std::uint64_t
   out.sim_time_s = state.time();
   out.total_wall_s = WallSeconds() - wall0;
   return out;
+}
+
+TrialResult Identity(const Scenario& sc, const TrialConfig& cfg, std::uint64_t seed, int trial) {
+  TrialResult out;
+  out.scenario = sc.name;
+  out.trial = trial;
+  out.seed = seed;
+  out.planner = cfg.planner;
+  out.objects_presented = static_cast<int>(sc.objects.size());
+  out.objects_in_bin = out.objects_presented;
+  return out;
+}
+
+// Removes object i from the scene: at rest on the floor far behind the robot, where neither
+// the arm nor the wrist camera reaches, each at its own place.
+void ParkObject(SimState& state, int i) {
+  const SceneObject& o = state.scene().objects()[i];
+  double lowest = 0;
+  for (const auto& p : o.hull_points) lowest = std::min(lowest, p.z());
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(-3.0, -3.0 + 0.4 * i, -lowest + 0.001);
+  state.SetObjectPose(i, state.scene().X_WB() * X);
+  mj_forward(state.model(), state.data());
+}
+
+// Between two picks of a round: the robot back at its observe pose with the gripper open,
+// then the objects left in the bin settle (until at rest, at most placement.settle_time; a
+// scene that does not rest in time is picked from as it is).
+void SettleBetweenPicks(SimState& state, const std::vector<bool>& in_bin) {
+  const Scenario& sc = state.scene().scenario();
+  const PlacementConfig& pl = sc.placement;
+  state.TeleportArm(state.scene().observe_q());
+  state.gripper().Command(kRg2MaxOpening, kRg2MinForce);
+  const double t0 = state.time();
+  double rest_since = -1;
+  while (state.time() - t0 < pl.settle_time) {
+    state.Step(1);
+    bool rest = true;
+    for (std::size_t i = 0; i < in_bin.size() && rest; ++i)
+      rest = !in_bin[i] || (state.ObjectSpeed(static_cast<int>(i)) < pl.rest_speed &&
+                            state.ObjectAngularSpeed(static_cast<int>(i)) < pl.rest_angular);
+    if (!rest) rest_since = -1;
+    else if (rest_since < 0) rest_since = state.time();
+    if (rest_since >= 0 && state.time() - rest_since >= pl.rest_duration - 1e-9) break;
+  }
+}
+
+}  // namespace
+
+TrialResult RunTrial(const std::shared_ptr<const SimScene>& scene, std::uint64_t seed,
+                     const TrialConfig& cfg, Renderer& renderer, int trial_index) {
+  const double wall0 = WallSeconds();
+  CheckPlanner(cfg);
+  TrialResult out = Identity(scene->scenario(), cfg, seed, trial_index);
+  SimState state(scene);
+  const SettleReport settle = PlaceAndSettle(state, seed);
+  out.settle_wall_s = WallSeconds() - wall0;
+  return PickOnce(state, scene->ObjectIndex(settle.target), seed, cfg, renderer, std::move(out), wall0);
+}
+
+std::vector<TrialResult> RunDeclutterRound(const std::shared_ptr<const SimScene>& scene,
+                                           std::uint64_t seed, const TrialConfig& cfg,
+                                           Renderer& renderer, int round_index) {
+  double wall0 = WallSeconds();
+  CheckPlanner(cfg);
+  const Scenario& sc = scene->scenario();
+  const int n = static_cast<int>(scene->objects().size());
+  const int max_picks = sc.campaign.max_picks > 0 ? sc.campaign.max_picks : 2 * n + 1;
+  SimState state(scene);
+  const SettleReport settle = PlaceAndSettle(state, seed);
+  double settle_wall = WallSeconds() - wall0;
+  std::vector<bool> in_bin(n, true);
+  std::vector<TrialResult> picks;
+  int failures_in_a_row = 0;
+  for (int k = 0;; ++k) {
+    const int remaining = static_cast<int>(std::count(in_bin.begin(), in_bin.end(), true));
+    int target = scene->ObjectIndex(settle.target);
+    if (k > 0) {
+      std::vector<int> candidates;
+      for (int i = 0; i < n; ++i)
+        if (in_bin[i]) candidates.push_back(i);
+      std::mt19937_64 trng = DeriveRng(seed, RngStream::kTarget, static_cast<std::uint64_t>(k));
+      target = candidates[std::uniform_int_distribution<std::size_t>(0, candidates.size() - 1)(trng)];
+    }
+    // Pick 0 uses the trial's seed itself, so that it is the plain trial of the same seed.
+    const std::uint64_t pick_seed =
+        k == 0 ? seed : MixSeed(MixSeed(seed) ^ (0xdec1u + static_cast<std::uint64_t>(k)));
+    TrialResult r = Identity(sc, cfg, seed, round_index);
+    r.pick = k;
+    r.objects_in_bin = remaining;
+    r.settle_wall_s = settle_wall;
+    r = PickOnce(state, target, pick_seed, cfg, renderer, std::move(r), wall0);
+    const bool unstable = r.outcome == "sim_unstable";
+    if (r.outcome == "success") {
+      ParkObject(state, target);
+      in_bin[target] = false;
+      failures_in_a_row = 0;
+    } else {
+      ++failures_in_a_row;
+    }
+    wall0 = WallSeconds();
+    if (!unstable) {
+      try {
+        SettleBetweenPicks(state, in_bin);
+        // Objects pushed or dropped out of the bin are gone from the round (not cleared).
+        for (int i = 0; i < n; ++i)
+          if (in_bin[i] && !scene->bin().Contains(state.ObjectPose(i).translation(), 0.01)) {
+            in_bin[i] = false;
+            ParkObject(state, i);
+          }
+      } catch (const SimUnstableError& e) {
+        r.round_end = "sim_unstable";
+        r.message += (r.message.empty() ? "" : "; ") + std::string("settling after the pick: ") + e.what();
+      }
+    }
+    settle_wall = WallSeconds() - wall0;
+    const bool no_grasp =
+        r.outcome == "no_detection" || r.outcome == "no_grasp" || r.outcome == "unreachable";
+    if (!r.round_end.empty()) {
+    } else if (unstable) r.round_end = "sim_unstable";
+    else if (std::count(in_bin.begin(), in_bin.end(), true) == 0) r.round_end = "clear";
+    else if (no_grasp) r.round_end = "no_grasp";
+    else if (failures_in_a_row >= 2) r.round_end = "two_failures";
+    else if (k + 1 >= max_picks) r.round_end = "max_picks";
+    const bool end = !r.round_end.empty();
+    picks.push_back(std::move(r));
+    if (end) break;
+  }
+  return picks;
 }
 
 }  // namespace pb

@@ -21,6 +21,12 @@ inline constexpr const char* kOutcomes[] = {
     "success", "no_detection", "no_grasp", "unreachable", "collision", "missed",
     "slipped", "wrong_object", "sim_unstable", "timeout"};
 
+// The built-in planners by name; the one place where a planner name is looked up.
+std::vector<std::string> BuiltInPlannerNames();
+bool IsBuiltInPlanner(const std::string& name);
+// Throws InputError naming the available planners for an unknown name.
+std::unique_ptr<GraspPlanner> MakeBuiltInPlanner(const std::string& name, const SimState& state);
+
 // Makes a user's own planner for a trial (it may read the truth from the state, as the
 // oracle does, or only the frame it is given).
 using PlannerFactory = std::function<std::unique_ptr<GraspPlanner>(const SimState&)>;
@@ -37,10 +43,15 @@ struct TrialConfig {
 
 struct TrialResult {
   std::string scenario;
-  int trial = 0;
+  int trial = 0;     // trial index (a declutter round's index)
+  int pick = 0;      // pick index within a declutter round (0 for a plain trial)
+  int objects_presented = 0;  // objects in the scenario
+  int objects_in_bin = 0;     // objects in the bin when the pick started
+  std::string round_end;      // declutter: why the round ended, on its last pick ("" otherwise)
   std::uint64_t seed = 0;
   std::string planner;
   std::string target, target_shape;
+  std::string detected_shape = "unknown";  // what the planner made of the target's shape
   std::string outcome;   // one of kOutcomes
   std::string stage;     // where the cycle ended
   std::string message;
@@ -55,6 +66,7 @@ struct TrialResult {
   // Timings: wall clock (s) and simulated time (s).
   double settle_wall_s = 0, capture_wall_s = 0, perception_wall_s = 0, planning_wall_s = 0;
   double execution_sim_s = 0, execution_wall_s = 0, total_wall_s = 0, sim_time_s = 0;
+  std::vector<std::pair<std::string, double>> stage_seconds;  // the planner's stages, wall s
   RgbdFrame frame;  // the captured frame (not in the JSON)
 
   nlohmann::json ToJson() const;
@@ -75,5 +87,21 @@ PickCell MakePickCell(const SimScene& scene);
 // cannot be settled.
 TrialResult RunTrial(const std::shared_ptr<const SimScene>& scene, std::uint64_t seed,
                      const TrialConfig& config, Renderer& renderer, int trial_index = 0);
+
+// Why a declutter round ends (VGN protocol), on its last pick's round_end.
+inline constexpr const char* kRoundEnds[] = {"clear", "no_grasp", "two_failures", "sim_unstable",
+                                             "max_picks"};
+
+// One declutter round: settles the seeded scene once, then picks repeatedly from it. Pick 0
+// is exactly RunTrial(scene, seed, ...); each later pick's target is drawn by the seed among
+// the objects still in the bin (a named target goes first). A successfully lifted object is
+// removed (parked on the floor out of reach and view), the arm is put back at its observe
+// pose and the scene settles again before the next pick. The round ends when the bin is
+// clear, no grasp is found (no_detection, no_grasp, unreachable), two picks in a row fail,
+// the simulation becomes unstable or `max_picks` (default 2 x objects + 1) were made; the
+// last record carries the reason in round_end. Throws like RunTrial.
+std::vector<TrialResult> RunDeclutterRound(const std::shared_ptr<const SimScene>& scene,
+                                           std::uint64_t seed, const TrialConfig& config,
+                                           Renderer& renderer, int round_index = 0);
 
 }  // namespace pb

@@ -21,6 +21,9 @@
 #include "sim/scene.h"
 #include "sim/sim_state.h"
 #include "sim/trial.h"
+#include "sim/campaign.h"
+#include "pipeline/results.h"
+#include <sstream>
 #include "sim/truth.h"
 #include "pipeline/handle_overlay.h"
 #include <pcl/io/pcd_io.h>
@@ -175,6 +178,93 @@ int RunPick(const PickOptions& opt) {
   return successes == opt.trials ? kExitOk : kExitFailure;
 }
 
+struct RunOptions {
+  std::vector<std::filesystem::path> inputs;
+  std::string planners;  // comma-separated
+  std::optional<int> trials;
+  int jobs = 0;
+  std::optional<unsigned long long> seed;
+  std::filesystem::path out = "out/run";
+  bool resume = false;
+  std::string shard;  // I/N
+  std::optional<double> min_success;
+};
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
+  const Summary summary = Summarize(s.records, [&] {
+    SuccessThresholds t;
+    const std::filesystem::path run = out / "run.json";
+    std::ifstream in(run);
+    if (in) {
+      const nlohmann::json j = nlohmann::json::parse(in);
+      for (const auto& sc : j.at("scenarios"))
+        if (!sc.at("min_success").is_null()) t.per_scenario[sc.at("name")] = sc.at("min_success").get<double>();
+    }
+    return t;
+  }());
+  for (const CaseResult& c : summary.cases) {
+    std::printf("%-22s %-12s %s%s  %s%s\n", c.scenario.c_str(), c.planner.c_str(), RateText(c.rate).c_str(),
+                c.declutter ? " (declutter grasps)" : "",
+                c.threshold ? ("min " + Percent(*c.threshold) + ": ").c_str() : "",
+                c.threshold ? (c.passed ? "pass" : "FAIL") : "");
+  }
+  for (const DeclutterSummary& d : summary.declutter)
+    std::printf("%-22s %-12s declutter rate %s over %d rounds (%d of %d objects removed)\n", d.scenario.c_str(),
+                d.planner.c_str(), Percent(d.declutter_rate).c_str(), d.rounds, d.objects_removed,
+                d.objects_presented);
+}
+
+// A campaign: the default suite with no arguments. Exit 0 when every threshold was met, 1
+// when one was not, 2 on bad input.
+int RunRun(const RunOptions& opt) {
+  CampaignOptions c;
+  c.inputs = opt.inputs;
+  c.planners = SplitComma(opt.planners);
+  c.trials = opt.trials;
+  c.jobs = opt.jobs;
+  if (opt.seed) c.seed = *opt.seed;
+  c.out = opt.out;
+  c.resume = opt.resume;
+  c.min_success = opt.min_success;
+  c.progress = true;
+  if (!opt.shard.empty()) {
+    const auto slash = opt.shard.find('/');
+    try {
+      if (slash == std::string::npos) throw std::invalid_argument("no slash");
+      std::size_t used = 0;
+      c.shard_index = std::stoi(opt.shard.substr(0, slash), &used);
+      if (used != slash) throw std::invalid_argument("index");
+      c.shard_count = std::stoi(opt.shard.substr(slash + 1), &used);
+      if (used != opt.shard.size() - slash - 1) throw std::invalid_argument("count");
+    } catch (const std::exception&) {
+      throw InputError("--shard " + opt.shard + ": expected I/N, e.g. 1/2");
+    }
+  }
+  const CampaignSummary s = RunCampaign(c);
+  PrintCases(s, opt.out);
+  std::printf("%d trials (%d run now) in %.1f s; peak worker memory %.0f MB; results in %s "
+              "(trials.jsonl, summary.md, junit.xml, report.html)\n",
+              s.tasks_total, s.trials_run, s.wall_s, s.peak_worker_rss_mb, opt.out.string().c_str());
+  if (!s.thresholds_passed) std::printf("a success threshold was not met (see junit.xml)\n");
+  return s.thresholds_passed ? kExitOk : kExitFailure;
+}
+
+int RunMerge(const std::vector<std::filesystem::path>& dirs, const std::filesystem::path& out) {
+  const CampaignSummary s = MergeCampaigns(dirs, out);
+  PrintCases(s, out);
+  std::printf("merged %zu folders: %zu records of %d trials into %s\n", dirs.size(), s.records.size(),
+              s.tasks_total, out.string().c_str());
+  return s.thresholds_passed ? kExitOk : kExitFailure;
+}
+
 }  // namespace
 }  // namespace pb
 
@@ -203,6 +293,27 @@ int main(int argc, char** argv) {
   pick_cmd->add_option("--pregrasp", pick.pregrasp_offset, "m, pre-grasp offset along the approach");
   pick_cmd->add_option("--speed", pick.speed_scale, "fraction of the UR10 joint speeds (0.05-1)");
   pick_cmd->add_option("--out", pick.out, "output directory")->required();
+  pb::RunOptions run;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "run a campaign of seeded pick trials (no arguments: the default suite)");
+  run_cmd->add_option("inputs", run.inputs, "suite or scenario YAML files (default: scenarios/default_suite.yaml)")
+      ->check(CLI::ExistingFile);
+  run_cmd->add_option("--planner", run.planners, "planners, comma-separated (default: the suite's)");
+  run_cmd->add_option("--trials", run.trials, "trials per scenario and planner (default: the suite's)")
+      ->check(CLI::Range(1, 1000000));
+  run_cmd->add_option("--jobs", run.jobs, "worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
+  run_cmd->add_option("--seed", run.seed, "base seed of the trial seeds (default: the suite's)");
+  run_cmd->add_option("--out", run.out, "results folder (default: out/run)");
+  run_cmd->add_flag("--resume", run.resume, "continue the interrupted run in --out");
+  run_cmd->add_option("--shard", run.shard, "run only shard I of N of the trials, e.g. 1/2");
+  run_cmd->add_option("--min-success", run.min_success, "minimum success rate 0-1 for every scenario")
+      ->check(CLI::Range(0.0, 1.0));
+  std::vector<std::filesystem::path> merge_dirs;
+  std::filesystem::path merge_out;
+  CLI::App* merge_cmd = app.add_subcommand("merge", "combine the results folders of shards into one");
+  merge_cmd->add_option("dirs", merge_dirs, "results folders of `pickbench run --shard`")->required()
+      ->check(CLI::ExistingDirectory);
+  merge_cmd->add_option("--out", merge_out, "merged results folder")->required();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -212,6 +323,8 @@ int main(int argc, char** argv) {
   try {
     if (cmd->parsed()) return pb::RunRender(render);
     if (pick_cmd->parsed()) return pb::RunPick(pick);
+    if (run_cmd->parsed()) return pb::RunRun(run);
+    if (merge_cmd->parsed()) return pb::RunMerge(merge_dirs, merge_out);
   } catch (const pb::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return pb::kExitBadInput;

@@ -52,7 +52,7 @@ TEST(Scenario, DefaultsApply) {
 
 TEST(Scenario, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(ParseError(std::string(kOneBox) + "colour: 3\n"),
-            "test.yaml:7: colour: unknown key (allowed: camera, description, light_variation, "
+            "test.yaml:7: colour: unknown key (allowed: camera, campaign, description, light_variation, "
             "lights, name, objects, physics, pick, placement, rack, robot, scoring, seed, target)");
   const std::string nested = std::string("rack: {bin_widht: 0.3}\n") + kOneBox;
   EXPECT_NE(ParseError(nested).find("test.yaml:1: rack.bin_widht: unknown key"), std::string::npos)
