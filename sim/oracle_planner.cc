@@ -18,6 +18,11 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
     return res;
   }
   const SceneObject& o = scene.objects()[idx];
+  // The oracle knows the shape (a mesh has no primitive).
+  res.detected_shape = o.shape == ShapeType::kBox        ? PrimitiveShape::kBox
+                       : o.shape == ShapeType::kCylinder ? PrimitiveShape::kCylinder
+                       : o.shape == ShapeType::kSphere   ? PrimitiveShape::kSphere
+                                                         : PrimitiveShape::kUnknown;
   const Eigen::Isometry3d X_BO = scene.X_WB().inverse() * state_.ObjectPose(idx);
   const Eigen::Matrix3d R_BN = (scene.X_WB().inverse() * scene.bin().X_WN).linear();
   const Eigen::Vector3d into_B = R_BN.col(0), up_B = R_BN.col(2);
@@ -121,10 +126,7 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
         if (p_N.z() - reach < kFloorClearance) continue;
         h.width = b.width;
         h.score = a.dot(preferred) - 0.2 * std::abs(b.c.dot(up_B)) + 2.0 * (up * m).dot(up_B);
-        h.shape = o.shape == ShapeType::kBox ? PrimitiveShape::kBox
-                  : o.shape == ShapeType::kCylinder ? PrimitiveShape::kCylinder
-                  : o.shape == ShapeType::kSphere ? PrimitiveShape::kSphere
-                                                  : PrimitiveShape::kUnknown;
+        h.shape = res.detected_shape;
         h.planner = name();
         h.target = target;
         res.handles.push_back(h);
