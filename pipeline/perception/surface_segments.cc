@@ -208,7 +208,9 @@ OrganizedGeometry ComputeOrganizedGeometry(const RgbdFrame& frame, const cv::Rec
   }
 
   pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
+  ne.setNormalEstimationMethod(params.method == NormalParams::Method::kCovariance
+                                   ? ne.COVARIANCE_MATRIX
+                                   : ne.AVERAGE_3D_GRADIENT);
   ne.setMaxDepthChangeFactor(static_cast<float>(params.max_depth_change_factor));
   ne.setNormalSmoothingSize(static_cast<float>(params.window_px));
   ne.setBorderPolicy(ne.BORDER_POLICY_IGNORE);

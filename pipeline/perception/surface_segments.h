@@ -23,6 +23,10 @@
 namespace pb {
 
 struct NormalParams {
+  // pcl::IntegralImageNormalEstimation method: the covariance method (a plane fit per
+  // window, also gives the surface variation that SegmentationParams uses) or the faster
+  // average 3D gradient (a cross product of smoothed gradients; surface variation then unknown).
+  enum class Method { kCovariance, kAverage3dGradient } method = Method::kCovariance;
   // Side of the square integral-image window (px) over which each normal is averaged
   // (pcl::IntegralImageNormalEstimation, covariance method). Larger: smoother, blunter edges.
   int window_px = 7;
