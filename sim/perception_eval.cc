@@ -1,13 +1,24 @@
 #include "sim/perception_eval.h"
 
 #include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <fstream>
 #include <cmath>
 #include <iomanip>
 #include <limits>
 #include <numeric>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "pipeline/check.h"
+#include "pipeline/image_io.h"
+#include "pipeline/pick_cycle.h"
+#include "pipeline/perception/gmm_handles_planner.h"
+#include "pipeline/perception/histogram_detector.h"
+#include "pipeline/perception/truth_box_detector.h"
 #include "pipeline/random.h"
 #include "sim/depth_noise.h"
 #include "sim/renderer.h"
@@ -32,8 +43,8 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   YamlReader r(file, &s.lines);
   r.CheckKeys(root, "", {"name", "description", "library", "seed", "noise", "single_poses",
                          "clutter_frames", "clutter_objects", "min_visible_pixels", "gmm_model",
-                         "train_frames"});
-  std::string description, library, model;
+                         "train_frames", "histogram_model"});
+  std::string description, library, model, histogram;
   int seed = 0;
   r.Get(root, "", "name", s.name);
   r.Get(root, "", "description", description);
@@ -46,6 +57,7 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   r.Get(root, "", "min_visible_pixels", s.min_visible_pixels);
   r.Get(root, "", "gmm_model", model);
   r.Get(root, "", "train_frames", s.train_frames);
+  r.Get(root, "", "histogram_model", histogram);
   if (library.empty()) r.Fail(root, "library", "required: the scenario whose objects are evaluated");
   if (model.empty()) r.Fail(root, "gmm_model", "required: the GMM model file");
   if (seed < 0) r.Fail(root["seed"], "seed", "must be >= 0");
@@ -67,6 +79,12 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   const auto dir = file.parent_path();
   s.library = (dir / library).lexically_normal();
   s.gmm_model = (dir / model).lexically_normal();
+  if (histogram.empty()) {
+    s.histogram_model = s.gmm_model;
+    s.histogram_model.replace_filename(s.gmm_model.stem().string() + "_histogram.json");
+  } else {
+    s.histogram_model = (dir / histogram).lexically_normal();
+  }
   if (!std::filesystem::exists(s.library))
     r.Fail(root["library"], "library", "no such scenario file: " + s.library.string());
   return s;
@@ -277,6 +295,155 @@ std::optional<std::string> CheckHandleAgainstTruth(const GraspHandle& handle,
         }
   }
   return std::nullopt;
+}
+
+nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOptions& options) {
+  PB_CHECK(options.frames_per_object >= 1, "train-gmm: frames per object must be >= 1");
+  GmmTrainer trainer;
+  HistogramDetectorModel histograms;
+  int frames = 0;
+  const double t0 = WallSeconds();
+  ForEachSuiteFrame(suite, FramePurpose::kTrain, options.frames_per_object, [&](const EvalFrame& f) {
+    ++frames;
+    TruthBoxDetector detector(f.instance_ids);
+    for (std::size_t k = 0; k < f.targets.size(); ++k) {
+      const EvalTarget& t = f.targets[k];
+      std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
+      const DetectResult det = detector.Detect(f.frame, t.name, rng);
+      if (!det.detection) continue;
+      const cv::Mat mask = f.frame.instance_mask == t.instance_id;
+      const OrganizedGeometry g = ComputeOrganizedGeometry(f.frame, det.detection->box);
+      if (!g.ok()) continue;
+      trainer.AddFrame(f.frame, det.detection->box, t.name, mask, DepthCurvatureImage(g));
+      histograms.AddExample(f.frame, t.name, mask);
+    }
+    if (options.progress && frames % 25 == 0)
+      std::fprintf(stderr, "train-gmm: %d frames rendered (%.0f s)\n", frames, WallSeconds() - t0);
+  });
+  const GmmModelSet models = trainer.TrainAll();
+  const auto gmm_out = options.gmm_out.empty() ? suite.gmm_model : options.gmm_out;
+  const auto hist_out = options.histogram_out.empty() ? suite.histogram_model : options.histogram_out;
+  if (!gmm_out.parent_path().empty()) std::filesystem::create_directories(gmm_out.parent_path());
+  if (!hist_out.parent_path().empty()) std::filesystem::create_directories(hist_out.parent_path());
+  models.Save(gmm_out);
+  histograms.Save(hist_out);
+  nlohmann::json report = {{"suite", suite.name}, {"frames_rendered", frames},
+                           {"frames_per_object", options.frames_per_object},
+                           {"gmm_model", gmm_out.string()}, {"histogram_model", hist_out.string()},
+                           {"wall_s", WallSeconds() - t0}};
+  for (const auto& [name, m] : models.objects)
+    report["objects"][name] = {{"frames", m.frames},
+                               {"target_components", m.target.size()},
+                               {"background_components", m.background.size()},
+                               {"prior_target", m.prior_target}};
+  return report;
+}
+
+namespace {
+
+std::string Slug(const std::string& s) {
+  std::string o;
+  for (char c : s) o += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return o;
+}
+
+}  // namespace
+
+std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options) {
+  PB_CHECK(!options.use_gmm.empty(), "eval-perception: no variant to run");
+  std::shared_ptr<const GmmModelSet> models;
+  if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
+    if (!std::filesystem::exists(suite.gmm_model))
+      throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
+                       suite.file.string() + " first");
+    models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+  }
+  std::vector<std::vector<PerceptionSample>> samples(options.use_gmm.size());
+  std::filesystem::create_directories(options.out_dir / "images");
+  const GripperSpec gripper;
+  int frames = 0, images = 0;
+  const double t0 = WallSeconds();
+  ForEachSuiteFrame(suite, FramePurpose::kEvaluate, 0, [&](const EvalFrame& f) {
+    ++frames;
+    // Images: the first frames of each kind.
+    const bool draw = f.kind == "single" ? images < options.images / 2
+                                          : images < options.images;
+    for (std::size_t v = 0; v < options.use_gmm.size(); ++v) {
+      GmmHandlesConfig cfg;
+      cfg.detector = options.detector;
+      cfg.detector_options.instance_ids = f.instance_ids;
+      cfg.detector_options.histogram_model = suite.histogram_model;
+      cfg.use_gmm = options.use_gmm[v];
+      cfg.gmm_model = suite.gmm_model;
+      GmmHandlesPlanner planner(cfg, cfg.use_gmm ? models : nullptr);
+      for (std::size_t k = 0; k < f.targets.size(); ++k) {
+        const EvalTarget& t = f.targets[k];
+        PerceptionSample s;
+        s.kind = f.kind;
+        s.pose = f.pose;
+        s.object = t.name;
+        s.frame = f.index;
+        s.true_shape = t.shape;
+        std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
+        const double p0 = WallSeconds();
+        const PlanResult r = planner.Plan(f.frame, t.name, gripper, rng);
+        s.total_seconds = WallSeconds() - p0;
+        s.stage_seconds = r.stage_seconds;
+        s.detected = r.target_detected;
+        s.detected_shape = r.detected_shape;
+        s.primitive_ok = r.detected_shape == t.shape;
+        s.handles = static_cast<int>(r.handles.size());
+        if (r.handles.empty()) {
+          s.reason = r.reason;
+        } else if (auto bad = CheckHandleAgainstTruth(r.handles.front(), t.name, f.truth, gripper)) {
+          s.reason = "invalid handle: " + *bad;
+        } else {
+          s.handle_ok = true;
+        }
+        samples[v].push_back(s);
+        if (draw && (f.kind == "single" || k < 2)) {
+          const auto& d = planner.last_debug();
+          cv::Mat panel;
+          cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
+                                           DrawHandles(f.frame, d)}, panel);
+          const auto file = options.out_dir / "images" /
+                            (f.kind + "_" + std::to_string(f.index) + "_" + Slug(t.name) + "_" +
+                             planner.name() + ".png");
+          WriteRgbPng(file, panel);
+        }
+      }
+    }
+    if (draw) ++images;
+    if (options.progress)
+      std::fprintf(stderr, "eval-perception: frame %d (%s %s), %zu targets, %.0f s\n", frames,
+                   f.kind.c_str(), f.pose.c_str(), f.targets.size(), WallSeconds() - t0);
+  });
+  std::vector<nlohmann::json> summaries;
+  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
+    summaries.push_back(SummarizePerception(samples[v], options.use_gmm[v] ? "gmm_handles" : "gmm_handles_nogmm"));
+  nlohmann::json all = {{"suite", suite.name}, {"suite_file", suite.file.string()},
+                        {"detector", options.detector}, {"noise", suite.noise},
+                        {"frames", frames}, {"wall_s", WallSeconds() - t0},
+                        {"variants", summaries}};
+  nlohmann::json raw = nlohmann::json::array();
+  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
+    for (const auto& s : samples[v])
+      raw.push_back({{"variant", summaries[v]["variant"]}, {"kind", s.kind}, {"pose", s.pose},
+                     {"frame", s.frame}, {"object", s.object},
+                     {"true_shape", ToString(s.true_shape)}, {"detected_shape", ToString(s.detected_shape)},
+                     {"detected", s.detected}, {"P", s.primitive_ok}, {"H", s.handle_ok},
+                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3}});
+  all["samples"] = raw;
+  std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
+  std::ofstream md(options.out_dir / "perception.md");
+  md << "# Perception evaluation: " << suite.name << "\n\n"
+     << "Detector `" << options.detector << "`, depth noise `" << suite.noise << "`, " << frames
+     << " frames (" << suite.single_poses << " poses per object alone, " << suite.clutter_frames
+     << " cluttered bins). P: the detected primitive is the true one. H: the best handle is "
+        "valid against the truth (tool centre in the target, span below the opening, fingers "
+        "clear of every object).\n\n"
+     << PerceptionMarkdown(summaries);
+  return summaries;
 }
 
 double Percentile(std::vector<double> v, double percent) {

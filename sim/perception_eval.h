@@ -34,6 +34,7 @@ struct PerceptionSuite {
   int clutter_objects = 5;   // objects per cluttered bin, chosen by the seed (0: all)
   int min_visible_pixels = 300;  // a target must show at least this many pixels to count
   std::filesystem::path gmm_model;  // model file that train-gmm writes (resolved path)
+  std::filesystem::path histogram_model;  // histogram detector templates, written beside it
   int train_frames = 150;           // train-gmm: frames per object (the paper's 150)
   std::map<std::string, int> lines;  // key -> line, for errors
 };
@@ -99,6 +100,31 @@ nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
                                    const std::string& variant);
 // Markdown tables of one or more summaries (one per planner variant).
 std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries);
+
+// pickbench train-gmm: renders the suite's training frames, takes each visible object's box
+// from the degraded truth_box detector (as the planner sees it at run time) and its truth
+// mask as labels, trains the target and background GMMs of every object and the histogram
+// detector's templates, and writes suite.gmm_model and suite.histogram_model (or the paths
+// given). Returns a JSON report (frames, pixels, components per object).
+struct TrainOptions {
+  int frames_per_object = 150;
+  std::filesystem::path gmm_out, histogram_out;  // empty: the suite's paths
+  bool progress = false;                         // a line per 25 frames on stderr
+};
+nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOptions& options);
+
+// pickbench eval-perception: runs planner gmm_handles on every target of every evaluation
+// frame, with the GMM stage on and off (variants "gmm_handles", "gmm_handles_nogmm"), and
+// writes perception.json, perception.md and images of the first frames into out_dir.
+struct EvalOptions {
+  std::string detector = "truth_box";
+  std::vector<bool> use_gmm = {true, false};
+  std::filesystem::path out_dir;
+  int images = 6;          // frames whose segments / GMM / handles images are written
+  bool progress = false;
+};
+// Returns the summaries (one per variant).
+std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options);
 
 // The sample's percentile (0-100) by linear interpolation; NaN for no values.
 double Percentile(std::vector<double> values, double percent);

@@ -120,3 +120,57 @@ TEST(PerceptionEval, FramesAreDeterministicAndCarryTheTruth) {
 
 }  // namespace
 }  // namespace pb
+
+namespace pb {
+namespace {
+
+TEST(PerceptionEval, TrainThenEvaluateWritesTablesAndImages) {
+  auto suite = LoadPerceptionSuite(testing::RepoPath("tests/data/perception_tiny.yaml"));
+  const auto dir = testing::ScratchDir("perception_train_eval");
+  suite.gmm_model = dir / "gmm.json";
+  suite.histogram_model = dir / "histogram.json";
+  TrainOptions train;
+  train.frames_per_object = 4;
+  const auto report = TrainPerceptionModels(suite, train);
+  ASSERT_TRUE(std::filesystem::exists(suite.gmm_model));
+  ASSERT_TRUE(std::filesystem::exists(suite.histogram_model));
+  EXPECT_EQ(report["objects"].size(), 2u) << report.dump();
+  EXPECT_GE(report["objects"]["soap"]["frames"].get<int>(), 4);
+
+  EvalOptions eval;
+  eval.out_dir = dir / "eval";
+  eval.images = 2;
+  const auto summaries = EvaluatePerception(suite, eval);
+  ASSERT_EQ(summaries.size(), 2u);
+  EXPECT_EQ(summaries[0]["variant"], "gmm_handles");
+  EXPECT_EQ(summaries[1]["variant"], "gmm_handles_nogmm");
+  // Every target of every frame is a sample, in both variants.
+  EXPECT_EQ(summaries[0]["samples"], summaries[1]["samples"]);
+  EXPECT_GE(summaries[0]["samples"].get<int>(), 6);
+  EXPECT_TRUE(std::filesystem::exists(eval.out_dir / "perception.json"));
+  EXPECT_TRUE(std::filesystem::exists(eval.out_dir / "perception.md"));
+  int images = 0;
+  for (const auto& e : std::filesystem::directory_iterator(eval.out_dir / "images")) images += e.is_regular_file();
+  EXPECT_GE(images, 2);
+  // Stage latencies are reported.
+  const auto& lat = summaries[0]["latency"];
+  ASSERT_GE(lat.size(), 5u);
+  EXPECT_EQ(lat[0]["stage"], "detector");
+  EXPECT_EQ(lat.back()["stage"], "total");
+}
+
+TEST(PerceptionEval, EvaluationWithoutAModelNamesTheCommandToRun) {
+  auto suite = LoadPerceptionSuite(testing::RepoPath("tests/data/perception_tiny.yaml"));
+  suite.gmm_model = testing::ScratchDir("perception_no_model") / "absent.json";
+  EvalOptions eval;
+  eval.out_dir = testing::ScratchDir("perception_no_model") / "out";
+  try {
+    EvaluatePerception(suite, eval);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("run pickbench train-gmm"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace pb
