@@ -71,7 +71,9 @@ struct CampaignSummary {
                           const std::string& shape = "all") const;
 };
 
-// Runs the campaign. Throws InputError for bad input (a bad suite or scenario, an unknown
+// Runs the campaign in forked worker processes (see campaign.cc for why not threads): call it
+// from a process whose other threads, if any, hold no locks the workers need (a plain
+// GoogleTest case is fine); a user planner runs in the workers. Throws InputError for bad input (a bad suite or scenario, an unknown
 // planner, a results folder that holds another run, a scene that cannot be settled).
 CampaignSummary RunCampaign(const CampaignOptions& options);
 

@@ -303,7 +303,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   run_cmd->add_option("--jobs", run.jobs, "worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
   run_cmd->add_option("--seed", run.seed, "base seed of the trial seeds (default: the suite's)");
-  run_cmd->add_option("--out", run.out, "results folder (default: out/run)");
+  run_cmd->add_option("--out", run.out, "results folder (default: out/run)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // tools/run passes a default
   run_cmd->add_flag("--resume", run.resume, "continue the interrupted run in --out");
   run_cmd->add_option("--shard", run.shard, "run only shard I of N of the trials, e.g. 1/2");
   run_cmd->add_option("--min-success", run.min_success, "minimum success rate 0-1 for every scenario")
