@@ -137,7 +137,11 @@ double GaussianMixture::LogDensity(const float* x) const {
     amax = std::max(amax, buf[k]);
   }
   double sum = 0.0;
-  for (size_t k = 0; k < packed_.size(); ++k) sum += std::exp(buf[k] - amax);
+  // Terms below e^-40 of the largest change the sum by less than 1e-17: skip their exp.
+  for (size_t k = 0; k < packed_.size(); ++k) {
+    const double t = buf[k] - amax;
+    if (t > -40.0) sum += std::exp(t);
+  }
   return amax + std::log(sum);
 }
 
@@ -152,7 +156,11 @@ double GaussianMixture::LogDensityColour(const float* x) const {
     amax = std::max(amax, buf[k]);
   }
   double sum = 0.0;
-  for (size_t k = 0; k < packed_.size(); ++k) sum += std::exp(buf[k] - amax);
+  // Terms below e^-40 of the largest change the sum by less than 1e-17: skip their exp.
+  for (size_t k = 0; k < packed_.size(); ++k) {
+    const double t = buf[k] - amax;
+    if (t > -40.0) sum += std::exp(t);
+  }
   return amax + std::log(sum);
 }
 
