@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -618,7 +619,9 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
   for (const auto& [key, recs] : done) records.insert(records.end(), recs.begin(), recs.end());
 
   Progress progress(opt.progress, out.tasks_total, out.tasks_total - static_cast<int>(todo.size()));
-  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  // The cores this process may run on (taskset, container CPU sets), not all of the machine's.
+  int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (cpu_set_t set; sched_getaffinity(0, sizeof set, &set) == 0) cores = std::max(1, CPU_COUNT(&set));
   const int jobs = std::min(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size()));
   std::optional<std::string> input_error;
   long peak_rss_kb = 0;
