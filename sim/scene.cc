@@ -38,6 +38,11 @@ constexpr int kBinFloorContype = 8, kBinFloorConaffinity = 0;
 constexpr int kTargetBoardContype = 16, kTargetBoardConaffinity = 1;
 constexpr int kRobotContype = 1, kRobotConaffinity = 2 | 4;
 
+// MuJoCo's contact (nconmax) and constraint-row (njmax) buffers: a base for the robot and
+// the cell plus a share per object (see the <size> element below).
+constexpr int kNconmaxBase = 60, kNconmaxPerObject = 25;
+constexpr int kNjmaxBase = 300, kNjmaxPerObject = 150;
+
 // Reference for choosing among the IK branches of the observe pose: shoulder towards the
 // rack (+x of the base), elbow up, wrist pointing forward and down.
 const Ur10Joints kUr10ObserveReference =
@@ -272,7 +277,15 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
       {{"timestep", Num(ph.timestep)}, {"integrator", ph.integrator}, {"cone", ph.cone},
        {"impratio", Num(ph.impratio)}, {"iterations", std::to_string(ph.iterations)},
        {"gravity", "0 0 -9.81"}});
-  Add(root, "size", {{"nconmax", "800"}, {"njmax", "2000"}});
+  // Contact and constraint buffers sized by the number of objects. mjData holds an
+  // njmax x njmax matrix, and every new mjData and every reset clears all of it: with a fixed
+  // 2000 that was 32 MB and 0.17 s per trial. Measured peaks (maxuse_con / maxuse_efc over
+  // settle and pick): 8 objects (clutter) 91 contacts / 549 rows, 9 (household) 120 / 723,
+  // 1 object 8 / 51; these sizes leave more than twice that. A full buffer would silently
+  // drop contacts, so SimState::Step treats one as an error.
+  const int n_obj = static_cast<int>(sc.objects.size());
+  Add(root, "size", {{"nconmax", std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj)},
+                     {"njmax", std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj)}});
   // A fixed extent makes the depth buffer's near/far planes (znear, zfar * extent) the same
   // for every scene: 0.02 m to 10 m.
   Add(root, "statistic", {{"extent", "2"}, {"center", "0.5 0 0.8"}});

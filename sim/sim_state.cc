@@ -10,16 +10,48 @@
 
 namespace pb {
 
+namespace {
+
+// The mjData of the last SimState this thread destroyed, kept for the next SimState of the
+// same scene: a fresh mjData costs its whole buffer in new pages (most of it the
+// njmax x njmax matrix), a reused one only mj_resetData's clearing of pages already mapped,
+// which leaves it exactly as mj_makeData does. The scene is held weakly, so a spare never
+// outlives its model's use.
+struct SpareData {
+  std::weak_ptr<const SimScene> scene;
+  mjData* data = nullptr;
+  void Clear() {
+    if (data) mj_deleteData(data);
+    data = nullptr;
+    scene.reset();
+  }
+  ~SpareData() { Clear(); }
+};
+thread_local SpareData t_spare;
+
+}  // namespace
+
 SimState::SimState(std::shared_ptr<const SimScene> scene)
     : scene_(std::move(scene)), gripper_(scene_->model()) {
-  data_ = mj_makeData(scene_->model());
+  if (t_spare.data && t_spare.scene.lock() == scene_) {
+    data_ = t_spare.data;
+    t_spare.data = nullptr;
+    t_spare.scene.reset();
+    mj_resetData(scene_->model(), data_);
+  } else {
+    t_spare.Clear();
+    data_ = mj_makeData(scene_->model());
+  }
   PB_CHECK(data_ != nullptr, "mj_makeData failed (out of memory?)");
   TeleportArm(scene_->observe_q());
   gripper_.Command(kRg2MaxOpening, kRg2MinForce);
 }
 
 SimState::~SimState() {
-  if (data_) mj_deleteData(data_);
+  if (!data_) return;
+  t_spare.Clear();
+  t_spare.data = data_;
+  t_spare.scene = scene_;
 }
 
 void SimState::TeleportArm(const ArmJoints& q) {
@@ -79,6 +111,12 @@ void SimState::Step(int n) {
         throw SimUnstableError("MuJoCo reported an unstable simulation (warning " +
                                std::to_string(w) + ") at t = " + std::to_string(data_->time) +
                                " s");
+    // A full buffer drops contacts or constraint rows: the physics would be wrong.
+    if (data_->warning[mjWARN_CONTACTFULL].number > 0 || data_->warning[mjWARN_CNSTRFULL].number > 0)
+      throw SimUnstableError("MuJoCo's contact or constraint buffer is full (nconmax " +
+                             std::to_string(m->nconmax) + ", njmax " + std::to_string(m->njmax) +
+                             ") at t = " + std::to_string(data_->time) +
+                             " s; the scene has more contacts than sim/scene.cc sizes for");
   }
   CheckFinite("simulation step");
 }
