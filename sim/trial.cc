@@ -1,10 +1,13 @@
 #include "sim/trial.h"
 
 #include <algorithm>
+#include <filesystem>
+#include <mutex>
 
 #include "pipeline/check.h"
 #include "pipeline/random.h"
 #include "sim/cell_geometry.h"
+#include "pipeline/perception/gmm_handles_planner.h"
 #include "sim/oracle_planner.h"
 
 namespace pb {
@@ -133,7 +136,37 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,
   return "missed";
 }
 
-std::vector<std::string> BuiltInPlannerNames() { return {"oracle"}; }
+std::vector<std::string> BuiltInPlannerNames() {
+  return {"gmm_handles", "gmm_handles_nogmm", "oracle"};
+}
+
+std::filesystem::path PerceptionModelsDir() {
+  return std::filesystem::path(PICKBENCH_MODELS_DIR) / "perception";
+}
+
+std::shared_ptr<const GmmModelSet> ShippedGmmModels() {
+  static std::mutex mutex;
+  static std::shared_ptr<const GmmModelSet> models;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (models) return models;
+  auto merged = std::make_shared<GmmModelSet>();
+  std::vector<std::filesystem::path> files;
+  if (std::filesystem::is_directory(PerceptionModelsDir()))
+    for (const auto& e : std::filesystem::directory_iterator(PerceptionModelsDir()))
+      if (e.path().filename().string().ends_with("_gmm.json")) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (files.empty())
+    throw InputError(PerceptionModelsDir().string() +
+                     ": no *_gmm.json model file (train one with pickbench train-gmm)");
+  for (const auto& f : files) {
+    GmmModelSet set = GmmModelSet::Load(f);
+    merged->features = set.features;
+    for (auto& [name, m] : set.objects)
+      if (!merged->objects.count(name)) merged->objects.emplace(name, std::move(m));
+  }
+  models = merged;
+  return models;
+}
 
 bool IsBuiltInPlanner(const std::string& name) {
   const auto names = BuiltInPlannerNames();
@@ -152,6 +185,18 @@ InputError UnknownPlanner(const std::string& name) {
 
 std::unique_ptr<GraspPlanner> MakeBuiltInPlanner(const std::string& name, const SimState& state) {
   if (name == "oracle") return std::make_unique<OraclePlanner>(state);
+  if (name == "gmm_handles" || name == "gmm_handles_nogmm") {
+    // The degraded truth box stands in for the paper's weakly trained detector; everything
+    // after it sees only the frame.
+    GmmHandlesConfig cfg;
+    cfg.detector = "truth_box";
+    const auto& objects = state.scene().objects();
+    for (std::size_t k = 0; k < objects.size(); ++k)
+      cfg.detector_options.instance_ids[objects[k].name] = static_cast<int>(k) + 1;
+    cfg.use_gmm = name == "gmm_handles";
+    cfg.gmm_model = PerceptionModelsDir();
+    return std::make_unique<GmmHandlesPlanner>(cfg, cfg.use_gmm ? ShippedGmmModels() : nullptr);
+  }
   throw UnknownPlanner(name);
 }
 

@@ -3,12 +3,14 @@
 // outcome: success, or exactly one failure class.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
+#include "pipeline/perception/gmm.h"
 #include "pipeline/pick_cycle.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
@@ -26,6 +28,11 @@ std::vector<std::string> BuiltInPlannerNames();
 bool IsBuiltInPlanner(const std::string& name);
 // Throws InputError naming the available planners for an unknown name.
 std::unique_ptr<GraspPlanner> MakeBuiltInPlanner(const std::string& name, const SimState& state);
+
+// Where planner gmm_handles finds its GMMs: every models/perception/*_gmm.json (written by
+// pickbench train-gmm), merged into one set (the first file in name order wins a name).
+std::filesystem::path PerceptionModelsDir();
+std::shared_ptr<const GmmModelSet> ShippedGmmModels();
 
 // Makes a user's own planner for a trial (it may read the truth from the state, as the
 // oracle does, or only the frame it is given).

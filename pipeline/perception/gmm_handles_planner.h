@@ -30,7 +30,7 @@ struct GmmHandlesConfig {
   std::filesystem::path gmm_model;     // GmmModelSet file (pickbench train-gmm)
   NormalParams normals;
   SegmentationParams segmentation;
-  int curvature_window_px = 7;         // DepthCurvatureImage window of the GMM feature d
+  int curvature_window_px = 15;        // DepthCurvatureImage window of the GMM feature d
   SegmentParams gmm;                   // P_target threshold (0.5) and prior
   PrimitiveParams primitive;
   HandleSearchParams handles;

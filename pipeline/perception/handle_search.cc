@@ -73,6 +73,9 @@ void ValidateParams(const HandleSearchParams& p) {
   PB_CHECK(p.clearance >= 0.0, "HandleSearchParams.clearance = " << p.clearance);
   PB_CHECK(p.approach_travel >= 0.0, "HandleSearchParams.approach_travel = " << p.approach_travel);
   PB_CHECK(p.search_step > 0.0, "HandleSearchParams.search_step = " << p.search_step);
+  PB_CHECK(p.max_pullback >= 0.0 && p.pullback_step > 0.0,
+           "HandleSearchParams.max_pullback = " << p.max_pullback << ", pullback_step = "
+                                                << p.pullback_step);
   PB_CHECK(p.max_steps_each_side >= 0 && p.max_steps_each_side <= 100,
            "HandleSearchParams.max_steps_each_side = " << p.max_steps_each_side);
   PB_CHECK(p.sphere_closing_angles >= 1 && p.sphere_closing_angles <= 90,
@@ -157,14 +160,25 @@ HandleSearchResult SearchHandles(const PrimitiveFit& fit, const std::vector<Surf
                       const Eigen::Vector3d& closing, double width, double base_score) {
     ++out.candidates;
     Candidate c;
-    c.X_BT = ToolFrame(tcp, approach, closing);
     c.width = width;
     c.opening = std::min(g.max_opening, width + 2 * p.opening_margin);
-    if (CountHits(c.X_BT, c.opening, local, g, p, false) > 0) {
+    // Deepest first; when a finger or the hand touches the scene (typically the bin floor
+    // under a low object), pull the tool back along the approach in steps while the pads
+    // still overlap the object by min_pad_overlap.
+    double pulled = -1;
+    for (double back = 0.0; back <= p.max_pullback + 1e-9; back += p.pullback_step) {
+      c.X_BT = ToolFrame(tcp - back * approach, approach, closing);
+      if (CountHits(c.X_BT, c.opening, local, g, p, false) == 0) {
+        pulled = back;
+        break;
+      }
+    }
+    if (pulled < 0) {
       ++out.rejected_collision;
       return;
     }
-    c.score = base_score - 0.3 * view_angle(tcp, approach) / (kPi / 2);
+    c.score = base_score - 0.3 * view_angle(tcp, approach) / (kPi / 2) -
+              0.2 * pulled / std::max(p.max_pullback, 1e-9);
     c.group = group;
     cands.push_back(c);
   };

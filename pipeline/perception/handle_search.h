@@ -38,6 +38,12 @@ struct HandleSearchParams {
   double opening_margin = 0.012;   // m per side: pre-grasp opening = span + 2 opening_margin (<= D)
   double clearance = 0.003;        // m: finger and hand volumes grown by this
   double approach_travel = 0.06;   // m: finger volume swept back along -z (the approach path)
+  // When the fingers or the hand would touch the scene at the nominal depth (the pads
+  // centred up to w/2 inside the object), the tool is pulled back along the approach in steps
+  // of pullback_step, at most max_pullback (the pads then still overlap the object by about
+  // w - max_pullback).
+  double max_pullback = 0.015;     // m
+  double pullback_step = 0.005;    // m
   double search_step = 0.01;       // m between positions along the major axis
   int max_steps_each_side = 4;     // positions on each side of the centre
   int sphere_closing_angles = 6;   // closing directions over 180 deg (sphere, cylinder cap)

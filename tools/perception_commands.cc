@@ -1,0 +1,92 @@
+#include "tools/perception_commands.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "sim/perception_eval.h"
+
+namespace pb {
+
+namespace {
+
+struct TrainCommand {
+  std::filesystem::path suite;
+  int frames = 0;  // 0: the suite's train_frames
+  std::filesystem::path out, histogram_out;
+};
+
+struct EvalCommand {
+  std::filesystem::path suite;
+  std::filesystem::path out = "out/perception";
+  std::string detector = "truth_box";
+  std::string gmm = "both";  // on | off | both
+  std::filesystem::path model;
+  int images = 6;
+};
+
+int RunTrain(const TrainCommand& c) {
+  const PerceptionSuite suite = LoadPerceptionSuite(c.suite);
+  TrainOptions o;
+  o.frames_per_object = c.frames > 0 ? c.frames : suite.train_frames;
+  o.gmm_out = c.out;
+  o.histogram_out = c.histogram_out;
+  o.progress = true;
+  const nlohmann::json report = TrainPerceptionModels(suite, o);
+  std::printf("%s\n", report.dump(2).c_str());
+  return 0;
+}
+
+int RunEval(const EvalCommand& c) {
+  PerceptionSuite suite = LoadPerceptionSuite(c.suite);
+  if (!c.model.empty()) suite.gmm_model = c.model;
+  EvalOptions o;
+  o.detector = c.detector;
+  o.out_dir = c.out;
+  o.images = c.images;
+  o.progress = true;
+  o.use_gmm = c.gmm == "on" ? std::vector<bool>{true}
+              : c.gmm == "off" ? std::vector<bool>{false}
+                               : std::vector<bool>{true, false};
+  const auto summaries = EvaluatePerception(suite, o);
+  std::ifstream md(c.out / "perception.md");
+  std::printf("%s", std::string(std::istreambuf_iterator<char>(md), {}).c_str());
+  std::printf("wrote %s and %s\n", (c.out / "perception.json").string().c_str(),
+              (c.out / "perception.md").string().c_str());
+  return summaries.empty() ? 1 : 0;
+}
+
+}  // namespace
+
+std::function<int()> AddPerceptionCommands(CLI::App& app) {
+  auto train = std::make_shared<TrainCommand>();
+  CLI::App* t = app.add_subcommand(
+      "train-gmm", "render a perception suite's training frames and fit the GMM and histogram models");
+  t->add_option("suite", train->suite, "perception suite YAML (e.g. scenarios/perception_suite.yaml)")->required();
+  t->add_option("--frames", train->frames, "frames per object (default: the suite's train_frames, 150)")
+      ->check(CLI::Range(1, 100000));
+  t->add_option("--out", train->out, "GMM model file (default: the suite's gmm_model)");
+  t->add_option("--histogram-out", train->histogram_out, "histogram model file (default: the suite's)");
+
+  auto eval = std::make_shared<EvalCommand>();
+  CLI::App* e = app.add_subcommand(
+      "eval-perception", "run gmm_handles on a perception suite's frames and score shapes and handles");
+  e->add_option("suite", eval->suite, "perception suite YAML")->required();
+  e->add_option("--out", eval->out, "output folder (default: out/perception)");
+  e->add_option("--detector", eval->detector, "truth_box | histogram")
+      ->check(CLI::IsMember({"truth_box", "histogram"}));
+  e->add_option("--gmm", eval->gmm, "GMM stage: on | off | both (default both)")
+      ->check(CLI::IsMember({"on", "off", "both"}));
+  e->add_option("--model", eval->model, "GMM model file (default: the suite's gmm_model)");
+  e->add_option("--images", eval->images, "frames to draw segments, GMM mask and handles for")
+      ->check(CLI::Range(0, 10000));
+
+  return [t, e, train, eval]() -> int {
+    if (t->parsed()) return RunTrain(*train);
+    if (e->parsed()) return RunEval(*eval);
+    return -1;
+  };
+}
+
+}  // namespace pb
