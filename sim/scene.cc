@@ -273,10 +273,15 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   doc.InsertEndChild(root);
   Add(root, "compiler", {{"angle", "radian"}, {"autolimits", "true"}});
   const PhysicsConfig& ph = sc.physics;
+  // Sparse constraint Jacobian: MuJoCo's "auto" picks dense below 60 dofs, but each free
+  // object's rows touch only its own 6 dofs (and the arm's), and the solver's J'DJ products
+  // then cost a third less: clutter (58 dofs) 150 -> 109 us per step at rest, 295 -> 200 us
+  // while settling; single objects (16 dofs) the same. Same equations, only the linear algebra
+  // differs.
   Add(root, "option",
       {{"timestep", Num(ph.timestep)}, {"integrator", ph.integrator}, {"cone", ph.cone},
        {"impratio", Num(ph.impratio)}, {"iterations", std::to_string(ph.iterations)},
-       {"gravity", "0 0 -9.81"}});
+       {"jacobian", "sparse"}, {"gravity", "0 0 -9.81"}});
   // Contact and constraint buffers sized by the number of objects. mjData holds an
   // njmax x njmax matrix, and every new mjData and every reset clears all of it: with a fixed
   // 2000 that was 32 MB and 0.17 s per trial. Measured peaks (maxuse_con / maxuse_efc over
