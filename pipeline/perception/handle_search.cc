@@ -177,8 +177,11 @@ HandleSearchResult SearchHandles(const PrimitiveFit& fit, const std::vector<Surf
       ++out.rejected_collision;
       return;
     }
+    // Higher on the object is better in a bin: the wrist and the camera stay above the
+    // front lip and the neighbours.
     c.score = base_score - 0.3 * view_angle(tcp, approach) / (kPi / 2) -
-              0.2 * pulled / std::max(p.max_pullback, 1e-9);
+              0.2 * pulled / std::max(p.max_pullback, 1e-9) +
+              p.height_preference * (c.X_BT.translation().z() - centre.z());
     c.group = group;
     cands.push_back(c);
   };
@@ -240,14 +243,22 @@ HandleSearchResult SearchHandles(const PrimitiveFit& fit, const std::vector<Surf
         const Eigen::Vector3d d0 = side.normalized();
         for (double tilt : {0.0, p.approach_tilt, -p.approach_tilt}) {
           if (tilt != 0.0 && p.approach_tilt == 0.0) continue;
-          const Eigen::Vector3d d = Rotate(d0, a, tilt);
-          if (d.z() > p.max_upward_approach) continue;
-          const Eigen::Vector3d closing = a.cross(d);
-          const auto [offs, max_off] = offsets(fit.length);
-          for (double o : offs)
-            consider(centre + o * a - d * (fit.radius - insert), d, closing, width,
-                     1.0 - 0.3 * std::abs(o) / (max_off + p.search_step) - 0.1 * std::abs(tilt));
-          ++group;
+          const Eigen::Vector3d d_level = Rotate(d0, a, tilt);
+          const Eigen::Vector3d closing = a.cross(d_level);
+          // Level with the axis, then pitched down about the closing axis (the pads still
+          // close across the diameter): the hand passes higher over the bin's front lip.
+          for (double pitch : {0.0, p.approach_pitch}) {
+            if (pitch != 0.0 && p.approach_pitch == 0.0) continue;
+            Eigen::Vector3d d = Rotate(d_level, closing, pitch);
+            if (d.z() > d_level.z() + 1e-9) d = Rotate(d_level, closing, -pitch);
+            if (d.z() > p.max_upward_approach) continue;
+            const auto [offs, max_off] = offsets(fit.length);
+            for (double o : offs)
+              consider(centre + o * a - d * (fit.radius - insert), d, closing, width,
+                       1.0 - 0.3 * std::abs(o) / (max_off + p.search_step) - 0.1 * std::abs(tilt) -
+                           0.05 * pitch);
+            ++group;
+          }
         }
       }
       // Across the end cap facing the camera.

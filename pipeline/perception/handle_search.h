@@ -49,6 +49,10 @@ struct HandleSearchParams {
   int sphere_closing_angles = 6;   // closing directions over 180 deg (sphere, cylinder cap)
   // Extra approach directions turned about the cylinder axis / tilted towards horizontal (rad).
   double approach_tilt = 0.4;
+  // Cylinder side grasps are also tried with the approach pitched down by this (rad).
+  double approach_pitch = 0.35;
+  // Score per metre of tool centre above the object's centre (higher grasps first).
+  double height_preference = 4.0;
   // Approaches rising more steeply than this (z component of the approach, into the object)
   // come from below the object, through the floor: never generated.
   double max_upward_approach = 0.3;
