@@ -481,10 +481,18 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
     }
     XMLElement* body = Add(world, "body", {{"name", "obj_" + o.name}, {"pos", "0 0 -10"}});
     Add(body, "freejoint", {{"name", "obj_" + o.name + "_joint"}});
+    // Contact dimension (a contact takes the larger of its two geoms'; the pads' priority
+    // makes theirs, 4, win on the fingers). Spheres, cylinders and meshes touch with one
+    // point (MuJoCo 2.2.2 gives one contact for a cylinder on a box and for mesh pairs) and
+    // need rolling and torsional friction (6) to come to rest; a box rests on a face or
+    // edge with several contact points, whose sliding friction already resists rolling and
+    // turning, so 3 is enough. Box-box contacts with 3 rather than 6 rows halve the solver's
+    // cost while a cluttered bin settles (200 -> 100 us per step).
+    const char* condim = o.shape == ShapeType::kBox ? "3" : "6";
     XMLElement* g = Add(body, "geom",
                         {{"name", "obj_" + o.name}, {"type", type}, {"material", material},
                          {"mass", Num(o.mass)}, {"friction", Num(o.friction) + " 0.005 0.002"},
-                         {"condim", "6"}, {"solref", "0.004 1"}, {"solimp", "0.95 0.99 0.001"},
+                         {"condim", condim}, {"solref", "0.004 1"}, {"solimp", "0.95 0.99 0.001"},
                          {"contype", std::to_string(kObjContype)},
                          {"conaffinity", std::to_string(kObjConaffinity)}, {"group", "0"}});
     if (o.shape == ShapeType::kMesh) g->SetAttribute("mesh", mesh_name.c_str());
