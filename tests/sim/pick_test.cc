@@ -31,6 +31,35 @@ TEST(Pick, OracleSucceedsOnEachPrimitive) {
   }
 }
 
+// The perception planner sees only the rendered frame (and the degraded truth box): it picks
+// each fixed primitive with the shipped GMMs.
+TEST(Pick, GmmHandlesFromTheFrameSucceedsOnEachPrimitive) {
+  for (const char* name : {"upright_box", "upright_can", "centred_ball"}) {
+    auto scene = SceneOf(name);
+    Renderer renderer(*scene);
+    TrialConfig cfg = TrialConfigFor(scene->scenario());
+    cfg.planner = "gmm_handles";
+    cfg.pick.hold_time = 0.5;
+    const TrialResult r = RunTrial(scene, 1, cfg, renderer);
+    EXPECT_EQ(r.outcome, "success") << name << ": " << r.stage << " " << r.message
+                                    << (r.rejections.empty() ? "" : " / " + r.rejections.front());
+    EXPECT_EQ(r.detected_shape, r.target_shape) << name;
+    ASSERT_TRUE(r.handle.has_value()) << name;
+    EXPECT_EQ(r.handle->planner, "gmm_handles");
+  }
+}
+
+TEST(Pick, GmmHandlesWithoutAModelForTheTargetIsBadInput) {
+  Scenario s = LoadScenario(testing::RepoPath("scenarios/upright_box.yaml"));
+  s.objects[0].name = "never_trained";
+  s.target = "never_trained";
+  auto scene = SimScene::Build(s);
+  Renderer renderer(*scene);
+  TrialConfig cfg = TrialConfigFor(s);
+  cfg.planner = "gmm_handles";
+  EXPECT_THROW(RunTrial(scene, 1, cfg, renderer), InputError);
+}
+
 TEST(Pick, Rg2HoldsHalfKiloBoxThroughLiftAndHold) {
   Scenario s = LoadScenario(testing::RepoPath("scenarios/upright_box.yaml"));
   s.objects[0].mass = 0.5;
