@@ -223,11 +223,22 @@ HandleSearchResult SearchHandles(const PrimitiveFit& fit, const std::vector<Surf
         const auto [offs, max_off] = offsets(fit.extent(is));
         // Closing across the narrower span first (the paper's minor axis).
         const double axis_pref = width <= fit.extent(is) ? 0.0 : 0.1;
-        for (double o : offs) {
-          consider(base + o * R.col(is), approach, R.col(ic), width,
-                   1.0 - axis_pref - 0.3 * std::abs(o) / (max_off + p.search_step));
+        // Level against the face, and (when the fingers close horizontally across a side
+        // face) pitched down about the closing axis, pads still on the two faces: the hand
+        // passes higher over the bin's front lip.
+        for (double pitch : {0.0, p.approach_pitch}) {
+          if (pitch != 0.0 && (p.approach_pitch == 0.0 || std::abs(R.col(ic).z()) > 0.3 ||
+                               std::abs(approach.z()) > 0.5))
+            continue;
+          Eigen::Vector3d d = Rotate(approach, R.col(ic), pitch);
+          if (d.z() > approach.z() + 1e-9) d = Rotate(approach, R.col(ic), -pitch);
+          if (d.z() > p.max_upward_approach) continue;
+          for (double o : offs) {
+            consider(base + o * R.col(is), d, R.col(ic), width,
+                     1.0 - axis_pref - 0.3 * std::abs(o) / (max_off + p.search_step) - 0.05 * pitch);
+          }
+          ++group;
         }
-        ++group;
       }
     }
   } else if (fit.shape == PrimitiveShape::kCylinder) {
