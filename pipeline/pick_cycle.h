@@ -30,12 +30,26 @@ struct PickConfig {
   double lift_height = 0.08;       // m, straight up (the bin above limits it, see min_lift)
   double min_lift = 0.055;         // m, lower lifts are tried down to this before giving up
   double retreat_distance = 0.35;  // m, out of the bin towards the robot (-x of the bin)
-  double hold_time = 2.0;          // s, held still after the retreat
-  double joint_speed_scale = 0.5;  // fraction of the UR10's joint speed and acceleration
-  double approach_speed = 0.10;    // m/s, Cartesian approach
-  double lift_speed = 0.10;        // m/s, lift and retreat
+  // s, held still after the retreat. A lost grasp shows within a fraction of a second (the
+  // object falls, or pivots out); the creep of a marginal grasp is under 1 mm/s, far too slow
+  // to use up the lift's margin over scoring.min_lift in any hold. Marginal grasps (3 N on
+  // 0.5-0.7 kg boxes) were scored the same after 0.5, 1 and 2 s holds.
+  double hold_time = 1.0;
+  // Fraction of the UR10's joint speeds (accelerations: its square); the Cartesian speeds and
+  // accelerations below are scaled by it too. Full speed: the arm's servo tracks it (0.08 mrad
+  // error at 0.9 rad/s) and an empty arm's speed does not change the grasp.
+  double joint_speed_scale = 1.0;
+  double approach_speed = 0.10;    // m/s, Cartesian approach into the bin
+  // m/s, entry into the bin, lift and retreat (the Cartesian acceleration is 1 m/s^2). 0.25
+  // (UR's default tool speed) would save another 3.7 s per pick, but changes how the
+  // gripper's entry disturbs neighbouring objects (a seeded declutter round then misses a
+  // ball it otherwise picks), so it stays at what the grasp tests measured.
+  double lift_speed = 0.10;
   double collision_margin = 0.002; // m, clearance to the cell required along every motion
-  double check_dt = 0.02;          // s, between collision checks along a trajectory
+  // s, between collision checks along a trajectory: at full joint speed the flange moves at
+  // most ~2.7 mm between checks (joint moves), 1 mm on the lines, so the margin covers the
+  // half-spacing a check could miss.
+  double check_dt = 0.01;
   int max_branches = 8;            // IK branches of the staging pose tried per handle, nearest first
   int max_handles = 150;           // handles considered, in the planner's order
   double move_timeout = 30.0;      // s, per arm motion
