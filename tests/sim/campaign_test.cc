@@ -303,7 +303,7 @@ TEST(CampaignInput, BadInputIsRefusedBeforeAnythingRuns) {
     RunCampaign(opt);
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown planner 'psychic' (available: oracle"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown planner 'psychic' (available: gmm_handles, gmm_handles_nogmm, oracle"), std::string::npos) << e.what();
   }
   opt.planners = {};
   opt.shard_index = 3;
