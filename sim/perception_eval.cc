@@ -32,14 +32,10 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   PerceptionSuite s;
   s.file = file;
   s.name = file.stem().string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    throw InputError(file.string() + ": cannot read the perception suite");
-  } catch (const YAML::Exception& e) {
-    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string() + ": cannot read the perception suite");
+  const YAML::Node root =
+      ParseYamlText(std::string(std::istreambuf_iterator<char>(in), {}), file);
   YamlReader r(file, &s.lines);
   r.CheckKeys(root, "", {"name", "description", "library", "seed", "noise", "single_poses",
                          "clutter_frames", "clutter_objects", "min_visible_pixels", "gmm_model",

@@ -336,13 +336,7 @@ void ReadCampaign(const YamlReader& r, const YAML::Node& n, CampaignConfig& c) {
 Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path& file) {
   Scenario s;
   YamlReader r(file, &s.lines);
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) +
-                     ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = ParseYamlText(yaml_text, file);
   s.file = file;
   s.name = file.stem().string();
   if (!root.IsDefined() || root.IsNull()) r.Fail(root, "(top level)", "the file is empty");

@@ -45,13 +45,7 @@ Suite ParseSuite(const std::string& yaml_text, const std::filesystem::path& file
   Suite s;
   std::map<std::string, int> lines;
   YamlReader r(file, &lines);
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) +
-                     ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = ParseYamlText(yaml_text, file);
   s.file = file;
   s.name = file.stem().string();
   if (!root.IsDefined() || root.IsNull()) r.Fail(root, "(top level)", "the file is empty");

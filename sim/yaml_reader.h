@@ -18,6 +18,16 @@
 
 namespace pb {
 
+// Parses YAML text; a syntax error becomes InputError "FILE:LINE: YAML syntax error: ...".
+inline YAML::Node ParseYamlText(const std::string& yaml_text, const std::filesystem::path& file) {
+  try {
+    return YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) +
+                     ": YAML syntax error: " + e.msg);
+  }
+}
+
 // Reads typed values; `lines` (may be shared with the loaded struct) records the line of every
 // key seen, for errors found after loading.
 class YamlReader {
