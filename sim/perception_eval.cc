@@ -94,7 +94,7 @@ Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int p
   ObjectConfig o = library.objects[object];
   o.pose.reset();
   s.objects = {o};
-  s.target = o.name;
+  s.target.name = o.name;
   if (pose % 2 == 0) {
     s.placement.mode = PlacementMode::kPacked;
     s.placement.margin = std::max(s.placement.margin, 0.06);
@@ -120,7 +120,7 @@ Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed)
   }
   for (auto& o : s.objects) o.pose.reset();
   s.placement.mode = PlacementMode::kDrop;
-  s.target = "random";
+  s.target.name = "random";
   return s;
 }
 

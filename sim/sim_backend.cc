@@ -6,6 +6,7 @@
 #include "pipeline/core/clock.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
+#include "sim/target_choice.h"
 
 namespace pb {
 
@@ -57,7 +58,7 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world, co
     if (before > pushed) pushed = before, pushed_name = scene.objects()[i].name;
   }
   // Failures decided before anything touched the objects, or by the backend itself.
-  for (const char* early : {"no_detection", "no_grasp", "unreachable", "stopped", "fault"})
+  for (const char* early : {"no_detection", "no_grasp", "too_small", "too_large", "unreachable", "stopped", "fault"})
     if (cycle.failure == early) return early;
   if (cycle.failure == "collision" || world.collision) return "collision";
   if (pushed > cfg.push_limit) {
@@ -66,17 +67,29 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world, co
     return "collision";
   }
   if (cycle.failure == "timeout") return "timeout";
-  const bool success = out.final_rise >= cfg.min_lift && out.target_out_of_bin && out.held_at_end;
-  if (success && cycle.failure.empty()) return "success";
-  // Something else between the pads and lifted?
-  for (int i = 0; i < n; ++i) {
-    if (i == target || !world.HeldBetweenPads(i)) continue;
-    if (s.ObjectPose(i).translation().z() - world.settled[i].translation().z() >= cfg.min_lift ||
-        cycle.failure == "missed")
-      return "wrong_object";
+  auto note = [&](const std::string& m) { out.message += (out.message.empty() ? "" : "; ") + m; };
+  const bool rose_enough = out.final_rise >= cfg.min_lift;
+  if (out.held_at_end && rose_enough && out.target_out_of_bin && cycle.failure.empty()) return "success";
+  // The fingers took the target at some point after the close began.
+  if (world.gripped[target]) {
+    if (!out.held_at_end) return "slipped";
+    if (!out.target_out_of_bin) {
+      note("held " + std::to_string(out.final_rise) + " m up but still inside the bin");
+      return "held_in_bin";
+    }
+    if (!rose_enough) {
+      note("held out of the bin but only " + std::to_string(out.final_rise) + " m above where it rested (scoring.min_lift " +
+           std::to_string(cfg.min_lift) + " m)");
+      return "lift_short";
+    }
+    return cycle.failure.empty() ? "success" : cycle.failure;
   }
-  // Held and rising at some point, but not at the end: it slipped.
-  if (world.target_max_rise >= 0.01 || cycle.grip_after_close) return "slipped";
+  // They never took the target: another object, or nothing.
+  for (int i = 0; i < n; ++i) {
+    if (i == target || !world.gripped[i]) continue;
+    note("the fingers closed on " + scene.objects()[i].name + ", not on the target");
+    return "wrong_object";
+  }
   return "missed";
 }
 
@@ -112,9 +125,11 @@ class SimSceneSession : public SceneSession {
   SimSceneSession(std::shared_ptr<const SimScene> scene, Renderer& renderer, std::uint64_t seed)
       : scene_(scene), state_(scene), renderer_(renderer) {
     const double wall0 = WallSeconds();
-    const SettleReport report = PlaceAndSettle(state_, seed);
-    first_target_ = report.target;
+    PlaceAndSettle(state_, seed);
     in_bin_.assign(scene_->objects().size(), true);
+    std::vector<int> all(in_bin_.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    first_target_ = ChooseTarget(state_, renderer_, seed, all);
     prepare_wall_s_ = WallSeconds() - wall0;
   }
   std::string FirstTarget() const override { return first_target_; }
@@ -122,6 +137,14 @@ class SimSceneSession : public SceneSession {
     std::vector<std::string> names;
     for (std::size_t i = 0; i < in_bin_.size(); ++i)
       if (in_bin_[i]) names.push_back(scene_->objects()[i].name);
+    return names;
+  }
+  std::vector<std::string> VisibleObjects() const override {
+    const double need = scene_->scenario().target.min_visible;
+    const std::vector<ObjectVisibility> vis = MeasureVisibility(state_, renderer_);
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < in_bin_.size(); ++i)
+      if (in_bin_[i] && vis[i].fraction + 1e-12 >= need) names.push_back(scene_->objects()[i].name);
     return names;
   }
   double prepare_wall_s() const override { return prepare_wall_s_; }
@@ -177,10 +200,10 @@ class SimSceneSession : public SceneSession {
     double rest_since = -1;
     while (state_.time() - t0 < pl.settle_time) {
       state_.Step(1);
+      if (state_.time() - t0 >= pl.sleep_after - 1e-9) DampSlowObjects(state_, pl, in_bin_);
       bool rest = true;
       for (std::size_t i = 0; i < in_bin_.size() && rest; ++i)
-        rest = !in_bin_[i] || (state_.ObjectSpeed(static_cast<int>(i)) < pl.rest_speed &&
-                               state_.ObjectAngularSpeed(static_cast<int>(i)) < pl.rest_angular);
+        rest = !in_bin_[i] || ObjectAtRest(state_, static_cast<int>(i), pl);
       if (!rest) rest_since = -1;
       else if (rest_since < 0) rest_since = state_.time();
       if (rest_since >= 0 && state_.time() - rest_since >= pl.rest_duration - 1e-9) break;

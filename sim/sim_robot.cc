@@ -27,6 +27,7 @@ SimWorld::SimWorld(SimState& state, int target_index) : state_(state), target_(t
   PB_CHECK(left_pad_ >= 0 && right_pad_ >= 0, "scene has no RG2 pad geoms");
   for (int i = 0; i < static_cast<int>(state.scene().objects().size()); ++i)
     settled.push_back(state.ObjectPose(i));
+  gripped.assign(settled.size(), 0);
 }
 
 bool SimWorld::HeldBetweenPads(int object_index) const {
@@ -77,6 +78,20 @@ void SimWorld::Step() {
         break;
       }
     }
+  }
+  if (at_close) {
+    // Which objects touch both pads now (one pass over the contacts).
+    const auto& inst = state_.scene().geom_instance();
+    touch_.assign(gripped.size() + 1, 0);
+    for (int c = 0; c < d->ncon; ++c) {
+      const mjContact& con = d->contact[c];
+      for (auto [pad, other] : {std::pair{con.geom1, con.geom2}, std::pair{con.geom2, con.geom1}}) {
+        if (pad == left_pad_) touch_[inst[other]] |= 1;
+        if (pad == right_pad_) touch_[inst[other]] |= 2;
+      }
+    }
+    for (std::size_t i = 0; i < gripped.size(); ++i)
+      if (touch_[i + 1] == 3) gripped[i] = 1;
   }
   if (HeldBetweenPads(target_)) {
     const double rise = state_.ObjectPose(target_).translation().z() - settled[target_].translation().z();

@@ -40,12 +40,16 @@ class SimWorld {
   double target_max_rise = 0;      // m, above its settled height, while held between the pads
   std::vector<Eigen::Isometry3d> settled;  // object poses when the world was made
   std::optional<std::vector<Eigen::Isometry3d>> at_close;  // object poses when closing began
+  // Per object: between both pads at some step after closing began (the target's entry says
+  // whether the fingers ever took it, another's that they took that one).
+  std::vector<char> gripped;
 
  private:
   SimState& state_;
   int target_;
   std::vector<bool> geom_robot_, geom_cell_;
   int left_pad_ = -1, right_pad_ = -1;
+  std::vector<int> touch_;  // scratch: pad contact bits per instance (0 = no object)
 };
 
 class SimArm : public Arm {

@@ -215,6 +215,25 @@ void SimState::SetObjectPose(int i, const Eigen::Isometry3d& X_WO) {
   for (int k = 0; k < 6; ++k) data_->qvel[o.dof_adr + k] = 0;
 }
 
+bool ObjectAtRest(const SimState& state, int i, const PlacementConfig& pl) {
+  const double r = state.scene().objects().at(i).bounding_radius;
+  const double angular = r > 0 ? std::max(pl.rest_angular, pl.rest_speed / r) : pl.rest_angular;
+  return state.ObjectSpeed(i) < pl.rest_speed && state.ObjectAngularSpeed(i) < angular;
+}
+
+void DampSlowObjects(SimState& state, const PlacementConfig& pl, const std::vector<bool>& active) {
+  const auto& objects = state.scene().objects();
+  const double keep = std::exp(-state.model()->opt.timestep / pl.sleep_damping);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    if (!active.empty() && !active[i]) continue;
+    const int k = static_cast<int>(i);
+    const double point_speed = state.ObjectSpeed(k) + state.ObjectAngularSpeed(k) * objects[i].bounding_radius;
+    if (point_speed >= pl.sleep_speed) continue;
+    mjtNum* v = state.data()->qvel + objects[i].dof_adr;
+    for (int d = 0; d < 6; ++d) v[d] *= keep;
+  }
+}
+
 namespace {
 
 Eigen::Matrix3d RandomRotation(std::mt19937_64& rng) {
@@ -390,15 +409,19 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
     else PackObjects(state, rng, report);
   }
 
-  // Settle: simulate until every object stays below the rest speeds for rest_duration.
+  // Settle: simulate until every object stays below the rest speeds for rest_duration, with
+  // sleep damping for slow objects from sleep_after on.
   const double dt = state.model()->opt.timestep;
   const double t0 = state.time();
   double rest_since = -1;
   while (true) {
     state.Step(1);
+    if (state.time() - t0 >= pl.sleep_after - 1e-9) {
+      DampSlowObjects(state, pl);
+      report.slept = true;
+    }
     bool rest = true;
-    for (int i = 0; i < n && rest; ++i)
-      rest = state.ObjectSpeed(i) < pl.rest_speed && state.ObjectAngularSpeed(i) < pl.rest_angular;
+    for (int i = 0; i < n && rest; ++i) rest = ObjectAtRest(state, i, pl);
     if (!rest) rest_since = -1;
     else if (rest_since < 0) rest_since = state.time();
     if (rest_since >= 0 && state.time() - rest_since >= pl.rest_duration - 1e-9) break;
@@ -408,7 +431,7 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
          << pl.settle_time << " s;";
       bool moving = false;
       for (int i = 0; i < n; ++i)
-        if (state.ObjectSpeed(i) >= pl.rest_speed || state.ObjectAngularSpeed(i) >= pl.rest_angular) {
+        if (!ObjectAtRest(state, i, pl)) {
           os << (moving ? ", " : " still moving: ") << objects[i].name << " (" << state.ObjectSpeed(i)
              << " m/s, " << state.ObjectAngularSpeed(i) << " rad/s; rest below " << pl.rest_speed << " m/s, "
              << pl.rest_angular << " rad/s)";
@@ -446,8 +469,6 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
 SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed) {
   const SimScene& scene = state.scene();
   const Scenario& sc = scene.scenario();
-  const auto& objects = scene.objects();
-  const int n = static_cast<int>(objects.size());
   SettleReport report;
   std::mt19937_64 rng = DeriveRng(seed, RngStream::kPlacement);
   if (sc.placement.mode == PlacementMode::kExplicit) {
@@ -471,13 +492,6 @@ SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed) {
                                      std::to_string(kDropAttempts) + " drops)");
       }
     }
-  }
-
-  if (sc.target == "random") {
-    std::mt19937_64 trng = DeriveRng(seed, RngStream::kTarget);
-    report.target = objects[std::uniform_int_distribution<int>(0, n - 1)(trng)].name;
-  } else {
-    report.target = sc.target;
   }
   return report;
 }

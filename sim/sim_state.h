@@ -90,16 +90,23 @@ class SimState {
   Rg2Controller gripper_;
 };
 
+// Whether object i is at rest by the scenario's rest speeds (the angular one scaled to the
+// object, see PlacementConfig::rest_angular).
+bool ObjectAtRest(const SimState& state, int i, const PlacementConfig& placement);
+// One step of settling's sleep: damps the velocity of every object of `active` (all when
+// empty) that moves slower than placement.sleep_speed at any point (PlacementConfig).
+void DampSlowObjects(SimState& state, const PlacementConfig& placement, const std::vector<bool>& active = {});
+
 struct SettleReport {
   double settle_time = 0;   // s of simulated time until every object was at rest
+  bool slept = false;       // sleep damping acted on some object
   int spawn_attempts = 0;   // drop placement: poses sampled in all
-  std::string target;       // the target object's name
 };
 
 // Places the scenario's objects (explicit poses, or dropped at random), checks that nothing
-// interpenetrates deeply, settles the scene until every object is at rest and inside the
-// bin, and picks the target (by name, or at random). The random streams come from `seed`
-// (RngStream::kPlacement, kTarget). Throws InputError naming the scenario file, line and
+// interpenetrates deeply and settles the scene until every object is at rest and inside the
+// bin (the target is chosen afterwards from what the camera sees, sim/target_choice.h). The
+// random stream comes from `seed` (RngStream::kPlacement). Throws InputError naming the scenario file, line and
 // key when the scenario cannot be placed, SceneNotSettledError (naming the objects and the key)
 // when the seeded scene does not come to rest inside the bin.
 SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed);

@@ -13,6 +13,7 @@
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
 #include "sim/renderer.h"
+#include "sim/target_choice.h"
 #include "sim/scene.h"
 #include "sim/sim_state.h"
 #include "sim/truth.h"
@@ -49,6 +50,16 @@ int RunRender(const RenderOptions& opt) {
   SimState state(scene);
   const SettleReport settle = PlaceAndSettle(state, seed);
   Renderer renderer(*scene);
+  // The target as a pick would choose it (among the objects the wrist camera sees enough of).
+  std::string target;
+  std::vector<int> all(scene->objects().size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  try {
+    target = ChooseTarget(state, renderer, seed, all);
+  } catch (const TargetHiddenError& e) {
+    std::fprintf(stderr, "warning: %s\n", e.what());
+    target = sc.target.random() ? "" : sc.target.name;
+  }
   std::mt19937_64 light_rng = DeriveRng(seed, RngStream::kLights);
   RgbdFrame frame = renderer.Render(state, camera_id, VaryLights(sc, light_rng));
   std::mt19937_64 noise_rng = DeriveRng(seed, RngStream::kDepthNoise);
@@ -81,7 +92,7 @@ int RunRender(const RenderOptions& opt) {
     WriteFile(out / name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   }
 
-  nlohmann::json truth = TruthToJson(ComputeTruth(state, frame), settle.target, sc, seed);
+  nlohmann::json truth = TruthToJson(ComputeTruth(state, frame), target, sc, seed);
   truth["noise"] = ToString(noise);
   truth["camera"] = frame.camera_name;
   truth["settle_time_s"] = settle.settle_time;
@@ -92,7 +103,7 @@ int RunRender(const RenderOptions& opt) {
                           {"convention", "optical frame (z forward, y down) in the robot base frame"}};
   WriteFile(out / "truth.json", truth.dump(2) + "\n", true);
   std::printf("rendered %s (seed %llu, %s depth, target %s) to %s\n", sc.name.c_str(),
-              static_cast<unsigned long long>(seed), ToString(noise).c_str(), settle.target.c_str(),
+              static_cast<unsigned long long>(seed), ToString(noise).c_str(), target.empty() ? "(none visible)" : target.c_str(),
               out.string().c_str());
   return kExitOk;
 }

@@ -47,6 +47,10 @@ class SceneSession {
   virtual std::string FirstTarget() const = 0;
   // Names of the objects still in the bin, in scenario order.
   virtual std::vector<std::string> ObjectsInBin() const = 0;
+  // Those of them a random target may be drawn from: the ones the camera sees well enough
+  // (the simulator: at least the scenario's target.min_visible of their surface). A backend
+  // that cannot tell offers every object in the bin.
+  virtual std::vector<std::string> VisibleObjects() const { return ObjectsInBin(); }
   // Wall time the scene took to prepare (settling), s.
   virtual double prepare_wall_s() const = 0;
   virtual std::unique_ptr<PickSession> BeginPick(const std::string& target, std::uint64_t seed) = 0;

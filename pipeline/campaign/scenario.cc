@@ -119,8 +119,8 @@ void CheckScenario(const Scenario& s, const YAML::Node& root, const ConfigReader
                    Num(rk.bin_width) + " x " + Num(rk.bin_height) + " m)");
     }
   }
-  if (s.target != "random" && !names.count(s.target))
-    r.Fail(root["target"], "target", "no object named '" + s.target + "' (or use random)");
+  if (!s.target.random() && !names.count(s.target.name))
+    r.Fail(root["target"], "target", "no object named '" + s.target.name + "' (or use random)");
 }
 
 }  // namespace

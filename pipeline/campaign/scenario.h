@@ -142,9 +142,19 @@ struct PlacementConfig {
   double margin = 0.01;          // m, kept free from the walls when spawning
   double settle_time = 3.0;      // s, longest simulated settle before giving up
   double rest_speed = 0.01;      // m/s, an object is at rest below this speed ...
-  double rest_angular = 0.1;     // rad/s, ... and this angular speed ...
+  // rad/s, ... and this angular speed (or rest_speed over the object's bounding radius, when
+  // that is larger: a small object turning slowly moves its surface less) ...
+  double rest_angular = 0.1;
   double rest_duration = 0.25;   // s, ... held for this long
   double max_penetration = 0.003;  // m, deepest interpenetration accepted at spawn
+  // Sleep, as physics engines put resting bodies to sleep (MuJoCo 2.2.2 has none): from this
+  // long after the last object was placed (s), an object slower than sleep_speed (m/s, any
+  // point of it) has its velocity damped with time constant sleep_damping (s), so that a
+  // mesh or a thin bottle that rocks just above the rest speeds comes to rest where it lies.
+  // Only while the scene settles, never during a pick. sleep_after 0: from the start.
+  double sleep_after = 1.0;
+  double sleep_speed = 0.05;
+  double sleep_damping = 0.05;
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -157,6 +167,9 @@ struct PlacementConfig {
     v("rest_angular", rest_angular, Above(0.0));
     v("rest_duration", rest_duration, Between(0.0, 10.0));
     v("max_penetration", max_penetration, Between(0.0, 0.05));
+    v("sleep_after", sleep_after, Between(0.0, 60.0));
+    v("sleep_speed", sleep_speed, Between(0.0, 10.0));
+    v("sleep_damping", sleep_damping, Between(0.001, 10.0));
   }
 };
 
@@ -196,6 +209,27 @@ struct CampaignConfig {
   }
 };
 
+// The target of a pick: an object's name, or `random`, drawn by the seed among the objects
+// that show at least min_visible of their surface to the wrist camera in the settled scene.
+// Written as a plain name (`target: random`) or as a map (`target: {name: random,
+// min_visible: 0.5}`).
+struct TargetConfig {
+  static constexpr const char* kScalarKey = "name";
+  std::string name = "random";
+  // Fraction of an object's silhouette (its whole projected surface, unoccluded) that the
+  // camera must see of it: a random target is drawn among such objects; a named target that
+  // shows less is the scenario's error (outcome target_hidden), not the planner's.
+  double min_visible = 0.3;
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("name", name);
+    v("min_visible", min_visible, Between(0.0, 1.0));
+  }
+  bool random() const { return name == "random"; }
+};
+
 struct Scenario {
   std::filesystem::path file;  // where it was read from (for errors and mesh paths)
   std::string name;            // default: the file's stem
@@ -211,7 +245,7 @@ struct Scenario {
   std::vector<ObjectConfig> objects;
   PlacementConfig placement;
   PhysicsConfig physics;
-  std::string target = "random";  // an object name, or "random" (chosen by the seed)
+  TargetConfig target;
   ScoreConfig scoring;
   CampaignConfig campaign;
   ConfigSources sources;  // where every key was read (the cell file or the scenario)

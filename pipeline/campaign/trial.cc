@@ -111,6 +111,8 @@ TrialResult RunTrial(BackendInstance& backend, const Scenario& sc, std::uint64_t
     scene = backend.StartScene(seed);
   } catch (const SceneNotSettledError& e) {
     return NotPrepared(std::move(out), "unsettled", e.what(), wall0);
+  } catch (const TargetHiddenError& e) {
+    return NotPrepared(std::move(out), "target_hidden", e.what(), wall0);
   } catch (const SimUnstableError& e) {
     return NotPrepared(std::move(out), "sim_unstable", std::string("settling: ") + e.what(), wall0);
   }
@@ -130,6 +132,10 @@ std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scena
     TrialResult r = NotPrepared(Identity(sc, cfg, seed, round_index), "unsettled", e.what(), wall0);
     r.round_end = "unsettled";
     return {r};
+  } catch (const TargetHiddenError& e) {
+    TrialResult r = NotPrepared(Identity(sc, cfg, seed, round_index), "target_hidden", e.what(), wall0);
+    r.round_end = "target_hidden";
+    return {r};
   } catch (const SimUnstableError& e) {
     TrialResult r = NotPrepared(Identity(sc, cfg, seed, round_index), "sim_unstable",
                                 std::string("settling: ") + e.what(), wall0);
@@ -143,8 +149,16 @@ std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scena
     const std::vector<std::string> in_bin = scene->ObjectsInBin();
     std::string target = scene->FirstTarget();
     if (k > 0) {
+      // The next target among the objects left that the camera sees well enough.
+      const std::vector<std::string> visible = scene->VisibleObjects();
+      if (visible.empty()) {
+        picks.back().round_end = "target_hidden";
+        picks.back().message += std::string(picks.back().message.empty() ? "" : "; ") +
+                                "no object left in the bin shows enough of itself to the camera";
+        break;
+      }
       std::mt19937_64 trng = DeriveRng(seed, RngStream::kTarget, static_cast<std::uint64_t>(k));
-      target = in_bin[std::uniform_int_distribution<std::size_t>(0, in_bin.size() - 1)(trng)];
+      target = visible[std::uniform_int_distribution<std::size_t>(0, visible.size() - 1)(trng)];
     }
     // Pick 0 uses the trial's seed itself, so that it is the plain trial of the same seed.
     const std::uint64_t pick_seed =
@@ -168,7 +182,7 @@ std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scena
     if (r.round_end.empty()) {
       if (unstable) r.round_end = "sim_unstable";
       else if (scene->ObjectsInBin().empty()) r.round_end = "clear";
-      else if (r.outcome == "no_detection" || r.outcome == "no_grasp" || r.outcome == "unreachable")
+      else if (IsNoAttemptOutcome(r.outcome))
         r.round_end = "no_grasp";
       else if (failures_in_a_row >= 2) r.round_end = "two_failures";
       else if (k + 1 >= max_picks) r.round_end = "max_picks";

@@ -54,6 +54,13 @@ class SceneNotSettledError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The scenario's named target is hidden from the camera in a prepared scene, or no object is
+// visible enough to be a random target (that trial's outcome, `target_hidden`).
+class TargetHiddenError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 namespace internal {
 [[noreturn]] inline void ThrowCheck(const char* cond, const char* file, int line,
                                     const std::string& msg) {

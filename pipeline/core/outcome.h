@@ -14,20 +14,25 @@ struct OutcomeInfo {
   const char* meaning;
 };
 
-inline constexpr std::array<OutcomeInfo, 14> kOutcomeInfo = {{
+inline constexpr std::array<OutcomeInfo, 19> kOutcomeInfo = {{
     {"success", "the target rose at least scoring.min_lift, left the bin and was held between both pads after the hold"},
     {"no_detection", "the planner did not find the target in the frame"},
     {"no_grasp", "the planner found the target but returned no handle"},
-    {"unreachable", "no handle had reachable, collision-free motions (IK, joint limits, clearance to the cell)"},
+    {"too_small", "the target is too small or too low for the gripper: every grasp of it would put a pad into the bin floor, or it is thinner than the pads hold (the object's and the cell's finding, not the planner's)"},
+    {"too_large", "the target is wider than the gripper opens in every direction (the object's finding, not the planner's)"},
+    {"unreachable", "no handle had reachable, collision-free motions (IK, joint limits, clearance to the cell and to the observed scene)"},
     {"collision", "the robot touched the cell or pushed a neighbour beyond scoring.push_limit before the close"},
-    {"missed", "the fingers closed on nothing"},
-    {"slipped", "the target was gripped and rose, but was not held at the end"},
-    {"wrong_object", "another object was gripped or lifted instead of the target"},
+    {"missed", "the fingers closed without the target or any other object between both pads"},
+    {"wrong_object", "another object was between both pads after the close and the target was not"},
+    {"slipped", "the target was gripped between both pads and rose, but was not held at the end"},
+    {"lift_short", "the target was held to the end and left the bin, but rose less than scoring.min_lift"},
+    {"held_in_bin", "the target was held to the end and rose, but was still inside the bin"},
     {"stopped", "a motion was stopped without a collision (protective or emergency stop, Stop(), a safety limit)"},
     {"fault", "the backend could not go on (a dropped connection, a controller fault, a failed capture)"},
     {"timeout", "a motion, the gripper or the camera did not finish within its timeout"},
     {"sim_unstable", "the simulation became invalid (NaN, blow-up, MuJoCo instability)"},
     {"unsettled", "the seeded scene did not come to rest before the pick (the record names the object)"},
+    {"target_hidden", "the named target shows less than target.min_visible of its surface to the camera in the settled scene: the scenario's error, no pick was tried"},
     {"error", "the trial could not run: its worker died or an internal error (the message says why)"},
 }};
 
@@ -40,8 +45,8 @@ inline constexpr std::array<const char*, kOutcomeInfo.size()> kOutcomes = [] {
 
 // Declutter picks with these outcomes found no grasp to execute: they end the round (VGN's
 // "no grasp found") and are not grasp attempts.
-inline constexpr std::array<const char*, 4> kNoAttemptOutcomes = {"no_detection", "no_grasp",
-                                                                  "unreachable", "error"};
+inline constexpr std::array<const char*, 7> kNoAttemptOutcomes = {
+    "no_detection", "no_grasp", "too_small", "too_large", "unreachable", "target_hidden", "error"};
 
 inline bool IsOutcome(std::string_view name) {
   for (const auto& o : kOutcomeInfo)

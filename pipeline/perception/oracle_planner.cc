@@ -42,9 +42,17 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
   constexpr double kFloorClearance = 0.004;  // m, lowest point of a finger above the bin floor
   const Eigen::Isometry3d X_NB = cell_.X_BN.inverse();
   const Eigen::Matrix3d R_NB = X_NB.linear();
+  int too_wide = 0, too_thin = 0, too_low = 0, generated = 0;
   auto add_base = [&](const Eigen::Vector3d& d, const Eigen::Vector3d& c, double width, double depth,
                       double extent_m) {
-    if (width > max_width || width <= 0.005) return;
+    if (width > max_width) {
+      ++too_wide;
+      return;
+    }
+    if (width <= 0.005) {
+      ++too_thin;
+      return;
+    }
     bases.push_back({d.normalized(), c.normalized(), width, depth, std::max(0.0, extent_m / 2 - kPadHalf - 0.005)});
   };
   switch (o.shape) {
@@ -95,6 +103,7 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
     // box's hull is symmetric about its origin).
     Base b{into_B, c, hi - lo, depth, std::max(0.0, (hi_z - lo_z) / 2 - kPadHalf - 0.005)};
     if (b.width <= max_width) bases.push_back(b);
+    else ++too_wide;
   }
   // The gripper is symmetric: closing along -c is the same grasp rolled by pi, which moves
   // the wrist camera to the other side of the approach axis.
@@ -106,7 +115,9 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
   }
   for (const Base& b : bases) {
     const Eigen::Vector3d m = b.d.cross(b.c).normalized();
-    for (double tilt : {0.0, 0.3, -0.3, 0.6, -0.6}) {
+    // Tilted about the closing axis up to a vertical approach: objects against a wall or in
+    // a corner are taken from above, through the opening.
+    for (double tilt : {0.0, 0.3, -0.3, 0.6, -0.6, 0.9, -0.9, 1.2, -1.2, M_PI / 2, -M_PI / 2}) {
       const Eigen::Vector3d a = (std::cos(tilt) * b.d + std::sin(tilt) * m).normalized();
       if (a.dot(preferred) < 0.2) continue;  // from behind or below: never feasible in a bin
       for (double slide : {b.slide, 0.0, -b.slide}) {
@@ -124,7 +135,11 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
                              std::abs(a_N.z()) * gripper.finger_depth / 2 +
                              std::sqrt(std::max(0.0, 1 - c_N.z() * c_N.z() - a_N.z() * a_N.z())) *
                                  gripper.finger_width / 2;
-        if (p_N.z() - reach < kFloorClearance) continue;
+        ++generated;
+        if (p_N.z() - reach < kFloorClearance) {
+          ++too_low;
+          continue;
+        }
         h.width = b.width;
         h.score = a.dot(preferred) - 0.2 * std::abs(b.c.dot(up_B)) + 2.0 * (up * m).dot(up_B);
         h.shape = res.detected_shape;
@@ -136,9 +151,24 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
     }
   }
   if (res.handles.empty()) {
-    res.reason = "target '" + target + "' is wider than the gripper opens in every direction";
+    if (bases.empty() && too_wide > 0 && too_thin == 0) {
+      res.failure_class = "too_large";
+      res.reason = "target '" + target + "' is wider than the gripper opens (" + std::to_string(max_width * 1000) +
+                   " mm with the clearance) in every direction";
+    } else if (generated > 0 && too_low == generated) {
+      res.failure_class = "too_small";
+      res.reason = "target '" + target + "' is too low to grasp: in every direction a pad would reach the bin floor";
+    } else if (bases.empty() && too_thin > 0) {
+      res.failure_class = "too_small";
+      res.reason = "target '" + target + "' is thinner than the pads can hold in every direction";
+    } else {
+      res.reason = "no approach to target '" + target + "' through the bin's opening";
+    }
     return res;
   }
+  // Every object in the bin, with its true shape: the pick cycle checks the motions against them.
+  for (TrueObject& t : truth_.Objects())
+    if (t.in_bin) res.known_objects.push_back(std::move(t));
   std::stable_sort(res.handles.begin(), res.handles.end(),
                    [](const GraspHandle& a, const GraspHandle& b) { return a.score > b.score; });
   return res;

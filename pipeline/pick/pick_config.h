@@ -14,9 +14,17 @@ struct PickConfig {
   double entry_clearance = 0.03;   // m, pre-grasp TCP in front of the bin opening when the approach enters it
   double open_clearance = 0.025;   // m, opening beyond the handle width for the approach
   double grip_force = 20.0;        // N per pad (RG2: 3-40)
-  double lift_height = 0.08;       // m, straight up (the bin above limits it, see min_lift)
-  double min_lift = 0.055;         // m, lower lifts are tried down to this before giving up
-  double retreat_distance = 0.35;  // m, out of the bin towards the robot (-x of the bin)
+  // m, the target's planned rise: straight up inside the bin as far as the bin above allows
+  // (down to min_lift), the rest straight up once it is out of the bin. 3 cm above
+  // scoring.min_lift, the margin a held object's sag and a lift capped by the bin need.
+  double lift_height = 0.08;
+  // m, the lowest lift inside the bin before the retreat (the held object must still clear
+  // the lip and the neighbours, which the checks see).
+  double min_lift = 0.02;
+  // m, out of the bin towards the robot (-x of the bin) at least; longer where the held
+  // object's far end would still be inside the bin (retreat_margin beyond the lip's front).
+  double retreat_distance = 0.35;
+  double retreat_margin = 0.03;    // m, the held object's far end beyond the bin's front
   // s, held still after the retreat. A lost grasp shows within a fraction of a second (the
   // object falls, or pivots out); the creep of a marginal grasp is under 1 mm/s, far too slow
   // to use up the lift's margin over scoring.min_lift in any hold. Marginal grasps (3 N on
@@ -39,6 +47,20 @@ struct PickConfig {
   double check_dt = 0.01;
   int max_branches = 8;            // IK branches of the staging pose tried per handle, nearest first
   int max_handles = 150;           // handles considered, in the planner's order
+  // Handles whose motions are planned in full (the best by the screening's rank: planner
+  // order, clearance to the scene and to the cell).
+  int max_plans = 40;
+  // Check every motion against the scene the camera observed (an occupancy map of the
+  // captured depth, and the shapes the planner knows), not only against the cell.
+  bool scene_check = true;
+  double map_resolution = 0.005;   // m, voxel edge of the occupancy map
+  double scene_margin = 0.003;     // m, clearance to the observed scene required along every motion
+  // m, the target's own region beyond the handle's span on each side (voxels there are the
+  // target's, not obstacles: the fingers close on them).
+  double target_margin = 0.007;
+  // m, how deep the robot may push into a neighbour (observed or known): 0 = no contact. A
+  // scene that allows a little pushing says so here (at most 2 cm).
+  double push_allowance = 0.0;
   double move_timeout = 30.0;      // s, per arm motion
   double gripper_timeout = 4.0;    // s, per gripper motion
   double capture_timeout = 5.0;    // s
@@ -55,6 +77,7 @@ struct PickConfig {
     v("lift_height", lift_height, Between(0.0, 1.0));
     v("min_lift", min_lift, Between(0.0, 1.0));
     v("retreat_distance", retreat_distance, Between(0.0, 1.5));
+    v("retreat_margin", retreat_margin, Between(0.0, 0.5));
     v("hold_time", hold_time, Between(0.0, 60.0));
     v("joint_speed_scale", joint_speed_scale, Between(0.01, 1.0));
     v("approach_speed", approach_speed, Between(0.001, 1.0));
@@ -63,6 +86,12 @@ struct PickConfig {
     v("check_dt", check_dt, Between(0.001, 0.1));
     v("max_branches", max_branches, Between(1, 8));
     v("max_handles", max_handles, Between(1, 10000));
+    v("max_plans", max_plans, Between(1, 10000));
+    v("scene_check", scene_check);
+    v("map_resolution", map_resolution, Between(0.001, 0.05));
+    v("scene_margin", scene_margin, Between(0.0, 0.1));
+    v("target_margin", target_margin, Between(0.0, 0.05));
+    v("push_allowance", push_allowance, Between(0.0, 0.02));
     v("move_timeout", move_timeout, AboveUpTo(0.0, 600.0));
     v("gripper_timeout", gripper_timeout, AboveUpTo(0.0, 60.0));
     v("capture_timeout", capture_timeout, AboveUpTo(0.0, 60.0));

@@ -6,6 +6,7 @@
 
 #include "pipeline/core/check.h"
 #include "pipeline/pick/handle_feasibility.h"
+#include "pipeline/pick/scene_obstacles.h"
 
 namespace pb {
 
@@ -72,15 +73,45 @@ PickCycleResult RunPickCycle(Arm& arm, Gripper& gripper, Camera& camera, GraspPl
   res.plan = planner.Plan(res.frame, target, cell.gripper, rng);
   res.perception_wall_s = WallSeconds() - w0;
   if (!res.plan.target_detected) return fail("no_detection", res.plan.reason);
-  if (res.plan.handles.empty()) return fail("no_grasp", res.plan.reason);
+  if (res.plan.handles.empty())
+    return fail(res.plan.failure_class.empty() ? "no_grasp" : res.plan.failure_class, res.plan.reason);
 
   res.stage = "select";
   w0 = WallSeconds();
   HandlePlan chosen;
   const Ur10Joints q_now = arm.JointPositions();
+  // The scene as the camera saw it, and what the planner knows of it.
+  SceneObstacles obstacles;
+  PlanScene scene;
+  scene.target = target;
+  if (cfg.scene_check) {
+    SceneMapConfig map;
+    map.resolution = cfg.map_resolution;
+    obstacles = SceneObstacles::FromFrame(res.frame, cell, map);
+    obstacles.SetKnownObjects(res.plan.known_objects);
+    scene.obstacles = &obstacles;
+  }
+  for (const TrueObject& o : res.plan.known_objects)
+    if (o.name == target) scene.target_model = o;
+  res.map_voxels = obstacles.occupied_voxels();
   const int n = std::min<int>(cfg.max_handles, static_cast<int>(res.plan.handles.size()));
+  const std::vector<GraspHandle> considered(res.plan.handles.begin(), res.plan.handles.begin() + n);
+  // Screen every handle cheaply, then plan the best ranked ones in full.
+  const std::vector<HandleScreen> screens = ScreenHandles(considered, q_now, cell, cfg, scene);
+  std::vector<int> order;
   for (int i = 0; i < n; ++i) {
-    HandlePlan hp = PlanHandle(res.plan.handles[i], q_now, cell, cfg);
+    if (screens[i].reason.empty()) order.push_back(i);
+    else res.rejections.push_back("handle " + std::to_string(i) + ": " + screens[i].reason);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return screens[a].rank > screens[b].rank; });
+  int planned = 0;
+  for (int i : order) {
+    if (planned++ >= cfg.max_plans) {
+      res.rejections.push_back("handle " + std::to_string(i) + ": not planned (pick.max_plans = " +
+                               std::to_string(cfg.max_plans) + " tried)");
+      continue;
+    }
+    HandlePlan hp = PlanHandle(res.plan.handles[i], q_now, cell, cfg, scene);
     if (hp.reason.empty()) {
       chosen = std::move(hp);
       res.chosen = res.plan.handles[i];

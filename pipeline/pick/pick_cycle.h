@@ -2,10 +2,13 @@
 // drives the simulator and the real cell: observe -> capture -> plan -> choose the first
 // feasible handle -> pre-grasp -> approach -> close -> lift -> retreat -> hold.
 //
-// Feasibility is decided before anything moves, from the known cell geometry (rack, robot,
-// gripper) only, never from the simulator's object poses: every handle's pre-grasp, approach,
-// lift and retreat must have IK solutions, continuous Cartesian lines, joint limits and
-// clearance to the cell; the first handle (in the planner's order) that passes is executed.
+// Feasibility is decided before anything moves, from what the cell knows: the cell geometry
+// (rack, robot, gripper), the occupancy map of the captured frame and the object shapes the
+// planner knows (the oracle's truth), never from the simulator's state: every handle's
+// pre-grasp, approach, close, lift and retreat must have IK solutions, continuous Cartesian
+// lines, joint limits and clearance to the cell and the scene. Handles are screened cheaply,
+// ranked by the planner's order and their clearance, and the best ones planned in full; the
+// first that passes is executed.
 #pragma once
 
 #include <optional>
@@ -23,7 +26,8 @@
 namespace pb {
 
 struct PickCycleResult {
-  // "" when the cycle ran to the end; else no_detection, no_grasp, unreachable, collision,
+  // "" when the cycle ran to the end; else no_detection, no_grasp, too_small, too_large
+  // (the planner's failure class), unreachable, collision,
   // missed (closed on nothing), stopped, timeout, fault (see pipeline/core/outcome.h). The
   // backend's scorer has the last word.
   std::string failure;
@@ -36,6 +40,7 @@ struct PickCycleResult {
   int chosen_index = -1;
   std::vector<std::string> rejections;  // "handle k: reason" for the infeasible ones
   double lift_height = 0;  // m, the lift that was planned
+  int map_voxels = 0;      // occupied voxels of the scene map the motions were checked against
   bool grip_after_close = false;
   bool grip_after_hold = false;
   double width_after_hold = 0;  // m, the gripper's width at the end of the hold

@@ -61,7 +61,7 @@ TEST(Pick, GmmHandlesFromTheFrameSucceedsOnEachPrimitive) {
 TEST(Pick, GmmHandlesWithoutAModelForTheTargetIsBadInput) {
   Scenario s = ScenarioOf("upright_box");
   s.objects[0].name = "never_trained";
-  s.target = "never_trained";
+  s.target.name = "never_trained";
   TrialConfig cfg = TrialConfigFor(s);
   cfg.planner = "gmm_handles";
   EXPECT_THROW(RunOnce(s, 1, cfg), InputError);

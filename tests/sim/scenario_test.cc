@@ -46,7 +46,7 @@ TEST(Scenario, DefaultsApply) {
   const Scenario s = ParseScenario(kOneBox, "test.yaml");
   EXPECT_DOUBLE_EQ(s.cell.rack.bin_width, 0.40);
   EXPECT_EQ(s.cell.camera.width, 640);
-  EXPECT_EQ(s.target, "random");
+  EXPECT_EQ(s.target.name, "random");
   EXPECT_EQ(s.objects[0].shape, Shape::kBox);
 }
 
