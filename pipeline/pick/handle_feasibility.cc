@@ -44,11 +44,23 @@ struct Checker {
 
   std::string At(const Ur10Joints& q, double opening, bool held, bool skip_target, bool scene_too) const {
     const RobotCollisionModel& robot = held ? holding : cell.robot;
-    const CollisionReport r = CheckConfiguration(robot, cell.geometry, q, opening, cfg.collision_margin);
+    const CollisionReport r = CheckConfiguration(cell.robot, cell.geometry, q, opening, cfg.collision_margin);
     if (r.collides) {
       std::ostringstream os;
       os << r.robot_part << " reaches " << r.obstacle << " (clearance " << r.clearance * 1000 << " mm)";
       return os.str();
+    }
+    if (held) {
+      // The held object starts on what it rested on (the bin's floor, a wall): it may touch
+      // the boards (kPayloadTouch, as against the scene), not sink into them.
+      std::vector<std::string> others;
+      for (const RobotPart& part : cell.robot.parts) others.push_back(part.name);
+      const CollisionReport hr = CheckConfiguration(holding, cell.geometry, q, opening, 0.0, others);
+      if (hr.clearance < -kPayloadTouch) {
+        std::ostringstream os;
+        os << hr.robot_part << " reaches " << hr.obstacle << " (clearance " << hr.clearance * 1000 << " mm)";
+        return os.str();
+      }
     }
     if (!scene_too || !scene.obstacles) return "";
     std::vector<PlacedPart> parts = PlaceRobot(robot, q, opening);
