@@ -63,6 +63,10 @@ struct Checker {
       }
     }
     if (!scene_too || !scene.obstacles) return "";
+    // Held, the target leaves with the fingers; without its shape (a perception planner that
+    // fits none yet) the map cannot tell its voxels from a neighbour's beyond the pads, so the
+    // lift and retreat are checked against the cell only (the approach and close are not).
+    if (held && !scene.target_model) return "";
     std::vector<PlacedPart> parts = PlaceRobot(robot, q, opening);
     std::vector<PlacedPart> payload;
     if (held) {
@@ -172,6 +176,24 @@ CollisionPrimitive PayloadInFlange(const GraspHandle& h, const Eigen::Isometry3d
   CollisionPrimitive box;
   box.shape = CollisionShape::kBox;
   const Eigen::Isometry3d X_FB = X_BF.inverse();
+  if (scene.target_model && scene.target_model->radius > 0 &&
+      (scene.target_model->shape == Shape::kSphere || scene.target_model->shape == Shape::kCylinder)) {
+    // Its true primitive: a sphere (a capsule of no length) or a cylinder along its z. A box
+    // around a turned sphere would reach into the floor it rests on.
+    const TrueObject& o = *scene.target_model;
+    const Eigen::Isometry3d X_FO = X_FB * o.X_BO;
+    CollisionPrimitive p;
+    p.radius = o.radius;
+    if (o.shape == Shape::kSphere) {
+      p.shape = CollisionShape::kCapsule;
+      p.p0 = p.p1 = X_FO.translation();
+    } else {
+      p.shape = CollisionShape::kCylinder;
+      p.p0 = X_FO * Eigen::Vector3d(0, 0, -o.height / 2);
+      p.p1 = X_FO * Eigen::Vector3d(0, 0, o.height / 2);
+    }
+    return p;
+  }
   if (scene.target_model) {
     const auto [centre, half] = ObjectBox(*scene.target_model);
     box.X_AP = X_FB * scene.target_model->X_BO * Eigen::Translation3d(centre);
@@ -265,18 +287,25 @@ std::vector<HandleScreen> ScreenHandles(const std::vector<GraspHandle>& handles,
     const auto exclusion = Exclude(h, cell, cfg, scene);
     Checker ck{cell, cfg, scene, cell.robot, h.width};
     // The grasp: some IK branch clear of the cell and of the scene at the approach opening.
-    std::string first;
+    // The reason reported is the nearest branch's, unless a farther one clears the cell and
+    // only the scene is in the way (that says more).
+    std::string first, first_scene;
     std::optional<Ur10Joints> q_grasp;
+    int branches = 0;
     for (const Ur10Joints& q : BranchesNear(p.X_BF, q_now, cell.robot.dh)) {
+      ++branches;
       const std::string c = ck.At(q, p.opening, false, false, true);
       if (c.empty()) {
         q_grasp = q;
         break;
       }
       if (first.empty()) first = c;
+      if (first_scene.empty() && ck.At(q, p.opening, false, false, false).empty()) first_scene = c;
     }
     if (!q_grasp) {
-      s.reason = first.empty() ? "grasp pose has no IK solution" : "at the grasp: " + first;
+      s.reason = branches == 0 ? "grasp pose has no IK solution"
+                               : "at the grasp (" + std::to_string(branches) + " IK branches): " +
+                                     (first_scene.empty() ? first : first_scene);
       continue;
     }
     const std::optional<Ur10Joints> q_pre = Ur10IkNearest(p.X_BF_pre, *q_grasp, {}, cell.robot.dh);
@@ -393,10 +422,14 @@ HandlePlan PlanHandle(const GraspHandle& h, const Ur10Joints& q_now, const PickC
       // How far out: the held object's far end past the lip's front by retreat_margin.
       const CollisionPrimitive held_B = ck.holding.parts.back().geometry.Transformed(X_BF_lift);
       double far_x = -1e9;
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d corner((c & 1 ? 1 : -1) * held_B.half_extents.x(), (c & 2 ? 1 : -1) * held_B.half_extents.y(),
-                                     (c & 4 ? 1 : -1) * held_B.half_extents.z());
-        far_x = std::max(far_x, (X_NB * (held_B.X_AP * corner)).x());
+      if (held_B.shape != CollisionShape::kBox) {
+        for (const Eigen::Vector3d& e : {held_B.p0, held_B.p1}) far_x = std::max(far_x, (X_NB * e).x() + held_B.radius);
+      } else {
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d corner((c & 1 ? 1 : -1) * held_B.half_extents.x(), (c & 2 ? 1 : -1) * held_B.half_extents.y(),
+                                       (c & 4 ? 1 : -1) * held_B.half_extents.z());
+          far_x = std::max(far_x, (X_NB * (held_B.X_AP * corner)).x());
+        }
       }
       const double retreat = std::max(cfg.retreat_distance, far_x - lip_front_x + cfg.retreat_margin);
       Eigen::Isometry3d X_BF_out = X_BF_lift;
