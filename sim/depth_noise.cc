@@ -309,7 +309,8 @@ void MarkWindowSupport(int w, double support, cv::Mat& flags, std::vector<int>& 
 DepthNoiseProfile ParseDepthNoiseProfile(const std::string& name) {
   if (name == "ideal") return DepthNoiseProfile::kIdeal;
   if (name == "kinect_v1") return DepthNoiseProfile::kKinectV1;
-  throw InputError("unknown depth noise profile '" + name + "' (valid: ideal, kinect_v1)");
+  if (name == "realsense_d435") return DepthNoiseProfile::kRealSenseD435;
+  throw InputError("unknown depth noise profile '" + name + "' (valid: ideal, kinect_v1, realsense_d435)");
 }
 
 std::string ToString(DepthNoiseProfile profile) {
@@ -318,8 +319,39 @@ std::string ToString(DepthNoiseProfile profile) {
       return "ideal";
     case DepthNoiseProfile::kKinectV1:
       return "kinect_v1";
+    case DepthNoiseProfile::kRealSenseD435:
+      return "realsense_d435";
   }
   PB_CHECK(false, "unknown DepthNoiseProfile " << static_cast<int>(profile));
+}
+
+KinectV1NoiseConfig RealSenseD435NoiseConfig(double focal_px) {
+  KinectV1NoiseConfig c;
+  c.min_range = 0.2;
+  c.max_range = 10.0;
+  c.baseline = 0.050;
+  c.disparity_focal = focal_px;
+  c.sigma0 = 0.0;
+  c.sigma_quad = 0.08 / (focal_px * c.baseline);
+  c.sigma_z0 = 0.0;
+  c.subpixel = 1.0 / 32.0;
+  c.projector_offset_sign = 1.0;
+  c.window = 7;
+  c.window_support = 0.5;
+  c.shift_px = 0.5;
+  c.lateral_px = 1.0;
+  return c;
+}
+
+KinectV1NoiseConfig DepthNoiseConfigFor(const CameraConfig& camera) {
+  KinectV1NoiseConfig c = ParseDepthNoiseProfile(camera.noise) == DepthNoiseProfile::kRealSenseD435
+                              ? RealSenseD435NoiseConfig(camera.fy)
+                              : KinectV1NoiseConfig{};
+  c.min_range = camera.min_range;
+  c.max_range = camera.max_range;
+  c.sigma0 *= camera.noise_scale;
+  c.sigma_quad *= camera.noise_scale;
+  return c;
 }
 
 double KinectV1SigmaZ(const KinectV1NoiseConfig& c, double z) {

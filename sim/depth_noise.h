@@ -66,15 +66,18 @@
 #include <string>
 
 #include "pipeline/core/rgbd_frame.h"
+#include "pipeline/robot/cell.h"
 
 namespace pb {
 
 enum class DepthNoiseProfile {
-  kIdeal,     // the rendered depth as it is
-  kKinectV1,  // structured light, Kinect v1 class (see above)
+  kIdeal,          // the rendered depth as it is
+  kKinectV1,       // structured light, Kinect v1 class (see above)
+  kRealSenseD435,  // active stereo, RealSense D435: the same model with its figures (below)
 };
 
-// "ideal" | "kinect_v1"; anything else throws pb::InputError listing the valid names.
+// "ideal" | "kinect_v1" | "realsense_d435"; anything else throws pb::InputError listing the
+// valid names.
 DepthNoiseProfile ParseDepthNoiseProfile(const std::string& name);
 std::string ToString(DepthNoiseProfile profile);
 
@@ -116,6 +119,20 @@ struct KinectV1NoiseConfig {
   double dark_luminance = 0.06;  // 1, rgb luma below which a pixel counts as dark
   double dark_dropout = 0.5;     // probability that a dark pixel loses its reading
 };
+
+// realsense_d435: active stereo (an IR projector textures the scene, two imagers 50 mm apart
+// match windows, the depth is the left imager's). The same steps as kinect_v1 with the D435's
+// figures: the right imager (not a projector) on the +x side makes the occlusion band on the
+// left of near objects; Intel's depth RMS error model sigma_z = z^2 * subpixel_rms / (f b)
+// with subpixel_rms = 0.08 px (Grunnet-Jepsen et al., Intel's D400 tuning guide), i.e.
+// sigma0 = 0, sigma_quad = 0.08 / (f b), sigma_z0 = 0; f is the depth image's focal length, set
+// from the camera's fy by DepthNoiseConfigFor. Window size, subpixel step and dropout figures
+// are *unverified* choices (Intel does not publish them).
+KinectV1NoiseConfig RealSenseD435NoiseConfig(double focal_px);
+
+// The noise config of a cell's camera: its profile's figures, its working range, and its
+// noise_scale applied to the axial noise (sigma0, sigma_quad).
+KinectV1NoiseConfig DepthNoiseConfigFor(const CameraConfig& camera);
 
 // Axial standard deviation sigma_z(z) of the config, m (z in m): of the final reading, noise
 // and quantisation together.

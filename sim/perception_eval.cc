@@ -76,7 +76,9 @@ EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
   f.seed = seed;
   f.frame = renderer.Render(state, scene->wrist_camera_id(), VaryLights(scenario, light_rng));
   std::mt19937_64 noise_rng = DeriveRng(seed, RngStream::kDepthNoise);
-  ApplyDepthNoise(ParseDepthNoiseProfile(suite.noise), KinectV1NoiseConfig{}, f.frame.intrinsics,
+  CameraConfig camera = scenario.cell.camera;
+  camera.noise = suite.noise;
+  ApplyDepthNoise(ParseDepthNoiseProfile(suite.noise), DepthNoiseConfigFor(camera), f.frame.intrinsics,
                   f.frame.rgb, f.frame.depth, noise_rng);
   f.truth = ComputeTruth(state, f.frame);
   for (std::size_t k = 0; k < scene->objects().size(); ++k) {

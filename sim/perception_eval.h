@@ -46,7 +46,7 @@ struct PerceptionSuite {
     v("description", description);
     v("library", library);
     v("seed", seed);
-    v("noise", noise, OneOf{{"ideal", "kinect_v1"}});
+    v("noise", noise, OneOf{{"ideal", "kinect_v1", "realsense_d435"}});
     v("single_poses", single_poses, AtLeast(0));
     v("clutter_frames", clutter_frames, AtLeast(0));
     v("clutter_objects", clutter_objects, AtLeast(0));

@@ -355,8 +355,8 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
                               {"quat", Quat(scene->X_FC_.linear())}});
   // Housing behind the optical centre (z < 0 in C) so it never occludes the view.
   Add(cam_body, "geom",
-      {{"name", "wrist_camera_housing"}, {"type", "box"}, {"size", Vec(kWristCameraHousingHalf)},
-       {"pos", Vec(kWristCameraHousingOffset)}, {"rgba", "0.08 0.08 0.09 1"}, {"mass", "0.2"},
+      {{"name", "wrist_camera_housing"}, {"type", "box"}, {"size", Vec(cc.camera.housing.size / 2)},
+       {"pos", Vec(cc.camera.housing.centre)}, {"rgba", "0.08 0.08 0.09 1"}, {"mass", Num(cc.camera.housing.mass)},
        {"contype", std::to_string(kRobotContype)}, {"conaffinity", std::to_string(kRobotConaffinity)}});
   Add(cam_body, "camera",
       {{"name", kWristCameraName}, {"pos", "0 0 0"}, {"quat", Quat(kOpticalToMujocoCam)},
@@ -470,9 +470,13 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
     const char* condim = o.shape == Shape::kBox ? "3" : "6";
     // Friction from the object's material or friction value (sim/contact_material.h): the
     // geom's for shelves and other objects, an explicit pair per pad for the grasp.
-    const ObjectFriction fr = ResolveObjectFriction(
+    ObjectFriction fr = ResolveObjectFriction(
         o.material, o.friction, o.friction_given,
         sc.Where("objects[" + std::to_string(i) + "]." + (o.material.empty() ? "friction" : "material")));
+    if (o.friction_scale != 1.0) {  // a perturbed run: the scaled coefficient, capped at the pads as always
+      fr.geom *= o.friction_scale;
+      fr.pad = std::min(Rg2DatasheetFriction(), fr.geom);
+    }
     XMLElement* g = Add(body, "geom",
                         {{"name", "obj_" + o.name}, {"type", type}, {"material", material},
                          {"mass", Num(o.mass)}, {"friction", Num(fr.geom) + " 0.005 0.002"},

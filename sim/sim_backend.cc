@@ -89,7 +89,8 @@ class SimPickSession : public PickSession {
         arm_(world_),
         gripper_(world_),
         camera_(world_, renderer, state.scene().wrist_camera_id(),
-                ParseDepthNoiseProfile(state.scene().scenario().cell.camera.noise), seed),
+                ParseDepthNoiseProfile(state.scene().scenario().cell.camera.noise),
+                DepthNoiseConfigFor(state.scene().scenario().cell.camera), seed),
         truth_(state) {}
   Arm& arm() override { return arm_; }
   Gripper& gripper() override { return gripper_; }

@@ -199,8 +199,9 @@ void SimGripper::Stop() {
 }
 
 SimCamera::SimCamera(SimWorld& world, Renderer& renderer, int camera_id, DepthNoiseProfile noise,
+                     const KinectV1NoiseConfig& noise_config,
                      std::uint64_t seed)
-    : world_(world), renderer_(renderer), camera_id_(camera_id), noise_(noise),
+    : world_(world), renderer_(renderer), camera_id_(camera_id), noise_(noise), noise_config_(noise_config),
       noise_rng_(DeriveRng(seed, RngStream::kDepthNoise)) {
   std::mt19937_64 light_rng = DeriveRng(seed, RngStream::kLights);
   lights_ = VaryLights(world.state().scene().scenario(), light_rng);
@@ -208,7 +209,7 @@ SimCamera::SimCamera(SimWorld& world, Renderer& renderer, int camera_id, DepthNo
 
 RgbdFrame SimCamera::Capture(double /*timeout_s: rendering cannot stall*/) {
   RgbdFrame f = renderer_.Render(world_.state(), camera_id_, lights_);
-  ApplyDepthNoise(noise_, KinectV1NoiseConfig{}, f.intrinsics, f.rgb, f.depth, noise_rng_);
+  ApplyDepthNoise(noise_, noise_config_, f.intrinsics, f.rgb, f.depth, noise_rng_);
   return f;
 }
 

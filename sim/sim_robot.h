@@ -83,6 +83,7 @@ class SimCamera : public Camera {
  public:
   // Renders `camera_id` with the scenario's (seeded) lights and the given depth noise.
   SimCamera(SimWorld& world, Renderer& renderer, int camera_id, DepthNoiseProfile noise,
+            const KinectV1NoiseConfig& noise_config,
             std::uint64_t seed);
   RgbdFrame Capture(double timeout_s) override;
 
@@ -91,6 +92,7 @@ class SimCamera : public Camera {
   Renderer& renderer_;
   int camera_id_;
   DepthNoiseProfile noise_;
+  KinectV1NoiseConfig noise_config_;
   std::vector<RenderLight> lights_;
   std::mt19937_64 noise_rng_;
 };

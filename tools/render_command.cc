@@ -6,6 +6,7 @@
 
 #include "pipeline/core/camera_info.h"
 #include "pipeline/core/check.h"
+#include "pipeline/core/config.h"
 #include "pipeline/core/file_io.h"
 #include "pipeline/core/frame_preview.h"
 #include "pipeline/core/image_io.h"
@@ -52,7 +53,7 @@ int RunRender(const RenderOptions& opt) {
   std::mt19937_64 light_rng = DeriveRng(seed, RngStream::kLights);
   RgbdFrame frame = renderer.Render(state, camera_id, VaryLights(sc, light_rng));
   std::mt19937_64 noise_rng = DeriveRng(seed, RngStream::kDepthNoise);
-  ApplyDepthNoise(noise, KinectV1NoiseConfig{}, frame.intrinsics, frame.rgb, frame.depth, noise_rng);
+  ApplyDepthNoise(noise, DepthNoiseConfigFor(sc.cell.camera), frame.intrinsics, frame.rgb, frame.depth, noise_rng);
 
   const auto& out = opt.out;
   CreateDirectories(out);
@@ -91,6 +92,9 @@ int RunRender(const RenderOptions& opt) {
                           {"quaternion", {q.w(), q.x(), q.y(), q.z()}},
                           {"convention", "optical frame (z forward, y down) in the robot base frame"}};
   WriteFile(out / "truth.json", truth.dump(2) + "\n", true);
+  nlohmann::json cell = ConfigToJson(sc.cell);
+  cell["file"] = sc.cell_file.string();
+  WriteFile(out / "cell.json", cell.dump(2) + "\n", true);
   std::printf("rendered %s (seed %llu, %s depth, target %s) to %s\n", sc.name.c_str(),
               static_cast<unsigned long long>(seed), ToString(noise).c_str(), settle.target.c_str(),
               out.string().c_str());

@@ -27,6 +27,8 @@ struct RunOptions {
   bool resume = false;
   std::string shard;  // I/N
   std::optional<double> min_success;
+  std::string perturb;  // e.g. friction=0.2,mass=0.2
+  int draws = 8;
 };
 
 void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
@@ -37,6 +39,10 @@ void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
       if (!sc.at("min_success").is_null()) t.per_scenario[sc.at("name")] = sc.at("min_success").get<double>();
   }
   const Summary summary = Summarize(s.records, t);
+  for (const RobustnessSummary& r : summary.robustness)
+    if (r.scenario != kAll)
+      std::printf("%-22s %-12s robust %s over %d draws (nominal %s; %d nominal-only successes)\n", r.scenario.c_str(),
+                  r.planner.c_str(), Percent(r.robust).c_str(), r.draws, Percent(r.nominal.rate).c_str(), r.nominal_only);
   for (const CaseResult& c : summary.cases) {
     std::printf("%-22s %-12s %s%s  %s%s\n", c.scenario.c_str(), c.planner.c_str(), RateText(c.rate).c_str(),
                 c.declutter ? " (declutter grasps)" : "",
@@ -82,6 +88,7 @@ int RunCampaignCommand(const RunOptions& opt) {
   c.min_success = opt.min_success;
   c.progress = true;
   if (!opt.shard.empty()) ParseShard(opt.shard, c);
+  if (!opt.perturb.empty()) c.perturb = ParsePerturbation(opt.perturb, opt.draws);
   const CampaignSummary s = RunCampaign(c);
   PrintCases(s, opt.out);
   std::printf("%d trials (%d run now) in %.1f s; peak worker memory %.0f MB; results in %s "
@@ -165,6 +172,10 @@ CommandRunner AddRunCommands(CLI::App& app) {
   r->add_option("--shard", run->shard, "run only shard I of N of the trials, e.g. 1/2");
   r->add_option("--min-success", run->min_success, "minimum success rate 0-1 for every scenario")
       ->check(CLI::Range(0.0, 1.0));
+  r->add_option("--perturb", run->perturb,
+                "also run each trial under perturbed draws, e.g. friction=0.2,mass=0.2,size=0.05,mount=0.01,"
+                "mount_angle=0.02,noise=0.3 (half-widths: fractions, m, rad)");
+  r->add_option("--draws", run->draws, "perturbed draws per trial with --perturb (default 8)");
   auto merge_dirs = std::make_shared<std::vector<std::filesystem::path>>();
   auto merge_out = std::make_shared<std::filesystem::path>();
   CLI::App* m = app.add_subcommand("merge", "combine the results folders of shards into one");

@@ -30,10 +30,15 @@ robot:
     alpha: [1.5707963267948966, 0.0, 0.0, 1.5707963267948966, -1.5707963267948966, 0.0]
 
 camera:
+  model: kinect_v1      # a preset (kinect_v1, realsense_d435); the keys below override it
   width: 640
   height: 480
   fy: 525.0
   noise: kinect_v1
+  noise_scale: 1.0
+  min_range: 0.5        # m
+  max_range: 4.0        # m
+  housing: {size: [0.279, 0.038, 0.064], centre: [0.0, 0.0, -0.034], mass: 0.5}   # the Kinect's bar, in the optical frame
   mount: {xyz: [0.0, -0.11, 0.04], rpy: [0, 0, 0]}   # optical frame in the flange frame (hand-eye)
   observe: {look_at: [0.0, 0.0, 0.04], distance: 0.65, elevation: 0.55, azimuth: 0.0}
 

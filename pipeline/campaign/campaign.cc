@@ -163,6 +163,7 @@ Plan MakePlan(const CampaignOptions& opt) {
   plan.identity = {{"seed", plan.seed}, {"planners", plan.planners}, {"scenarios", scen},
                    {"tasks_all_shards", k}, {"backend", opt.backend->name()}};
   if (opt.detector != "auto") plan.identity["detector"] = opt.detector;
+  if (opt.perturb) plan.identity["perturb"] = ConfigToJson(*opt.perturb);
   if (!opt.cell.empty()) plan.identity["cell"] = RelativeIfPossible(opt.cell);
   return plan;
 }
@@ -226,6 +227,21 @@ struct TaskRunner {
     std::vector<TrialResult> results;
     if (sc.campaign.declutter) results = RunDeclutterRound(*instance, sc, task.seed, cfg, task.trial);
     else results.push_back(RunTrial(*instance, sc, task.seed, cfg, task.trial));
+    // Perturbed draws of a plain trial, each on its own scene (one rendering context at a
+    // time per worker, so the nominal instance is closed first and opened again next task).
+    const GripperSpec gripper = instance->cell().gripper;  // for the images, after the reset below
+    std::optional<nlohmann::json> perturbation;
+    if (opt.perturb && !sc.campaign.declutter) {
+      instance.reset();
+      instance_scenario = -1;
+      std::vector<std::string> outcomes;
+      for (int d = 1; d <= opt.perturb->draws; ++d) {
+        const Scenario perturbed = PerturbScenario(sc, *opt.perturb, task.seed, d);
+        std::unique_ptr<BackendInstance> draw = opt.backend->Open(perturbed);
+        outcomes.push_back(RunTrial(*draw, perturbed, task.seed, cfg, task.trial).outcome);
+      }
+      perturbation = PerturbationRecord(outcomes);
+    }
     std::vector<nlohmann::json> records;
     for (std::size_t i = 0; i < results.size(); ++i) {
       TrialResult& r = results[i];
@@ -233,9 +249,10 @@ struct TaskRunner {
       std::optional<std::string> image;
       if (!r.frame.rgb.empty() && opt.write_images && !opt.out.empty()) {
         image = TrialImagePath(sc.name, planner, r.trial, r.pick, sc.campaign.declutter);
-        WriteTrialImage(r, instance->cell().gripper, opt.out / *image);
+        WriteTrialImage(r, gripper, opt.out / *image);
       }
       records.push_back(MakeTrialRecord(r, ContextOf(ps, planner, i + 1 == results.size(), image, *opt.backend)));
+      if (perturbation) records.back()["perturbation"] = *perturbation;
     }
     return records;
   }

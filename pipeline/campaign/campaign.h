@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "pipeline/campaign/backend.h"
+#include "pipeline/campaign/perturbation.h"
 #include "pipeline/campaign/suite.h"
 #include "pipeline/campaign/trial.h"
 
@@ -55,6 +56,9 @@ struct CampaignOptions {
   bool write_images = true;   // the captured RGB with the chosen handle, per trial
   bool write_reports = true;  // summary.json, summary.md, junit.xml, report.html
   bool progress = false;      // a progress line (terminal) or plain lines on stderr
+  // Physics sensitivity: every plain trial also runs under perturb->draws seeded perturbed
+  // draws of its scenario (pipeline/campaign/perturbation.h); its record gets "perturbation".
+  std::optional<PerturbationConfig> perturb;
   // The detector of the detector-based planners and the model folders (PlannerContext).
   std::string detector = "auto";
   std::filesystem::path box_file;

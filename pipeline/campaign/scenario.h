@@ -106,6 +106,7 @@ struct ObjectConfig {
   std::optional<PoseConfig> pose;          // bin frame; required for explicit placement
   int source_line = 0;                     // line of the object in the scenario file (errors)
   bool friction_given = false;             // the file set `friction` (not only its default)
+  double friction_scale = 1.0;             // factor on the friction (perturbed runs), not a file key
 
   PB_CONFIG_STRUCT;
   template <class V>

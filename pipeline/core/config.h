@@ -13,6 +13,8 @@
 //     }
 //     // Optional: checks across fields, reported at the key's own line.
 //     void Validate(const ConfigCheck& c) const { c.Require(rows > 0, "rows", "..."); }
+//     // Optional, called before Validate: derive values from the keys given (e.g. a preset).
+//     void Finish(const ConfigCheck& c) { ... c.Has("model") ... }
 //   };
 //
 // ConfigReader::Read visits the fields: a key that is present is read, type-checked and
@@ -104,6 +106,8 @@ template <class T>
 concept IsConfigStruct = requires { typename T::ConfigStructTag; };
 template <class T>
 concept HasValidate = requires(const T& t, const ConfigCheck& c) { t.Validate(c); };
+template <class T>
+concept HasFinish = requires(T& t, const ConfigCheck& c) { t.Finish(c); };
 template <class T>
 concept HasScalarKey = requires { T::kScalarKey; };
 // A type with its own reading (and writing) code: `static void FromYaml(const ConfigReader&,
@@ -265,6 +269,7 @@ void ConfigReader::Read(const YAML::Node& map, const std::string& path, T& obj) 
       Fail(it->first, Join(path, key), "unknown key (allowed: " + list + ")");
     }
   }
+  if constexpr (config_internal::HasFinish<T>) obj.Finish(ConfigCheck(*this, map, path));
   if constexpr (config_internal::HasValidate<T>) obj.Validate(ConfigCheck(*this, map, path));
 }
 

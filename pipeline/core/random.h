@@ -16,6 +16,7 @@ enum class RngStream : std::uint64_t {
   kDepthNoise = 4,
   kDetector = 5,
   kPlanner = 6,
+  kPerturbation = 7,
 };
 
 // SplitMix64 finaliser: a bijective mix, so distinct inputs give unrelated seeds.

@@ -60,7 +60,7 @@ struct HandleSearchParams {
   double hand_half_x = kRg2HousingHalfX, hand_half_y = kRg2HousingHalfY;  // m
   double hand_check_depth = 0.04;  // m of housing above its bottom face that is checked
   double scene_radius = 0.30;      // m around the object: scene points farther are ignored
-  int max_handles = 12;
+  int max_handles = 48;
   // Two handles count as the same when closer than this (m) and within this angle (rad).
   double distinct_distance = 0.004, distinct_angle = 0.2;
 };

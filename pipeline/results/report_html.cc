@@ -251,6 +251,20 @@ std::string Tables(const Summary& s) {
   }
   h << "</table>\n";
 
+  if (!s.robustness.empty()) {
+    h << "<h2>Robustness under perturbation</h2>\n<p class=\"note\">Each trial also ran under perturbed draws "
+         "of its scenario (--perturb). Robust: the mean share of draws that succeeded; nominal only: nominal "
+         "successes that succeeded in fewer than half the draws.</p>\n"
+      << "<table><tr><th>scenario</th><th>planner</th><th>trials</th><th>draws</th><th>nominal</th>"
+         "<th>robust</th><th>every draw</th><th>nominal only</th></tr>\n";
+    for (const auto& r : s.robustness)
+      h << "<tr><td>" << H(r.scenario) << "</td><td>" << H(r.planner) << "</td><td class=\"num\">" << r.trials
+        << "</td><td class=\"num\">" << r.draws << "</td>" << RateCell(r.nominal) << "<td class=\"num\">"
+        << Percent(r.robust) << "</td>" << RateCell(r.all_draws) << "<td class=\"num\">" << r.nominal_only
+        << "</td></tr>\n";
+    h << "</table>\n";
+  }
+
   if (!s.comparisons.empty()) {
     h << "<h2>Paired comparisons</h2>\n<p class=\"note\">Both planners on the same seeded scenes. A - B with "
          "Newcombe's paired 95 % interval; McNemar's test on the discordant pairs (exact binomial below "

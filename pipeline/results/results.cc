@@ -1,5 +1,7 @@
 #include "pipeline/results/results.h"
 
+#include "pipeline/core/file_io.h"
+
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -229,6 +231,15 @@ TrialRecord ParseTrialRecord(const nlohmann::json& j, const std::string& where) 
   r.image = NullableString(j, "image", where);
   if (r.image && r.image->empty()) Bad(where, "image", "empty path (use null for no image)");
   r.round_end = NullableString(j, "round_end", where);
+  if (const nlohmann::json* pj = Find(j, "perturbation"); pj && !pj->is_null()) {
+    if (!pj->is_object() || !pj->contains("draws") || !(*pj)["draws"].is_number_integer() ||
+        !pj->contains("success_fraction") || !(*pj)["success_fraction"].is_number())
+      Bad(where, "perturbation", "expected {draws, successes, success_fraction, outcomes}");
+    r.perturbed_draws = (*pj)["draws"].get<int>();
+    r.perturbed_success_fraction = (*pj)["success_fraction"].get<double>();
+    if (r.perturbed_draws < 1 || !(r.perturbed_success_fraction >= 0 && r.perturbed_success_fraction <= 1))
+      Bad(where, "perturbation", "draws must be >= 1 and success_fraction in [0, 1]");
+  }
   r.pickbench_version = OptString(j, "pickbench_version", where);
   r.mujoco_version = OptString(j, "mujoco_version", where);
   if (r.declutter && r.objects_presented < 1)
@@ -463,6 +474,42 @@ Summary Summarize(const std::vector<TrialRecord>& input, const SuccessThresholds
   sum.all_passed = !sum.cases.empty() &&
                    std::all_of(sum.cases.begin(), sum.cases.end(), [](const CaseResult& c) { return c.passed; });
 
+  // Robustness under perturbation: per scenario (and all pooled) and planner.
+  {
+    struct Acc {
+      int trials = 0, draws = 0, ok = 0, all_ok = 0, nominal_only = 0;
+      double fraction_sum = 0;
+    };
+    std::map<std::pair<std::string, std::string>, Acc> acc;
+    for (const auto& r : recs) {
+      if (r.declutter || r.perturbed_draws == 0) continue;
+      for (const std::string& sc : {std::string(kAll), r.scenario}) {
+        Acc& a = acc[{sc, r.planner}];
+        ++a.trials;
+        a.draws += r.perturbed_draws;
+        a.ok += r.success();
+        a.fraction_sum += r.perturbed_success_fraction;
+        a.all_ok += r.perturbed_success_fraction >= 1.0;
+        a.nominal_only += r.success() && r.perturbed_success_fraction < 0.5;
+      }
+    }
+    for (const auto& [key, a] : acc) {
+      RobustnessSummary rs;
+      rs.scenario = key.first;
+      rs.planner = key.second;
+      rs.trials = a.trials;
+      rs.draws = a.draws;
+      rs.nominal = MakeRate(a.ok, a.trials);
+      rs.robust = a.fraction_sum / a.trials;
+      rs.all_draws = MakeRate(a.all_ok, a.trials);
+      rs.nominal_only = a.nominal_only;
+      sum.robustness.push_back(rs);
+    }
+    std::stable_sort(sum.robustness.begin(), sum.robustness.end(), [](const auto& x, const auto& y) {
+      return (x.scenario != kAll) < (y.scenario != kAll);
+    });
+  }
+
   // Paired comparisons on plain trials: the same (scenario, trial) for both planners.
   std::map<std::pair<std::string, int>, std::map<std::string, const TrialRecord*>> by_trial;
   for (const auto& r : recs)
@@ -566,6 +613,11 @@ nlohmann::json SummaryToJson(const Summary& s) {
     cj["threshold"] = c.threshold ? nlohmann::json(*c.threshold) : nlohmann::json(nullptr);
     j["cases"].push_back(cj);
   }
+  j["robustness"] = nlohmann::json::array();
+  for (const auto& r : s.robustness)
+    j["robustness"].push_back({{"scenario", r.scenario}, {"planner", r.planner}, {"trials", r.trials},
+                               {"draws", r.draws}, {"nominal", RateJson(r.nominal)}, {"robust_success", r.robust},
+                               {"success_in_every_draw", RateJson(r.all_draws)}, {"nominal_only", r.nominal_only}});
   j["comparisons"] = nlohmann::json::array();
   for (const auto& c : s.comparisons) {
     const auto& t = c.test;
@@ -662,6 +714,17 @@ std::string SummaryMarkdown(const Summary& s) {
     md << Row({Md(c.scenario) + (c.declutter ? " (declutter)" : ""), Md(c.planner), RateText(c.rate), Count(c.rate),
                c.threshold ? Percent(*c.threshold) : "-", c.passed ? "pass" : "**FAIL**",
                Md(OutcomeList(c.outcomes, true))});
+
+  if (!s.robustness.empty()) {
+    md << "\n## Robustness under perturbation\n\n"
+       << "Each trial was also run under perturbed draws of its scenario (`--perturb`): robust = the mean share "
+          "of draws that succeeded; nominal only = nominal successes that succeeded in fewer than half the "
+          "draws (fragile grasps).\n\n"
+       << Header({"scenario", "planner", "trials", "draws", "nominal", "robust", "every draw", "nominal only"});
+    for (const auto& r : s.robustness)
+      md << Row({Md(r.scenario), Md(r.planner), std::to_string(r.trials), std::to_string(r.draws),
+                 RateText(r.nominal), Percent(r.robust), RateText(r.all_draws), std::to_string(r.nominal_only)});
+  }
 
   const std::vector<std::string> shapes = Shapes(s);
   if (!shapes.empty()) {
@@ -825,13 +888,7 @@ std::string JUnitXml(const Summary& s) {
 
 // ---- Files ----
 
-void WriteTextFile(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(file.string() + ": cannot open for writing");
-  out << text;
-  out.close();
-  if (!out) throw InputError(file.string() + ": write failed");
-}
+void WriteTextFile(const std::filesystem::path& file, const std::string& text) { WriteFile(file, text); }
 
 void WriteSummaryJson(const Summary& summary, const std::filesystem::path& file) {
   WriteTextFile(file, SummaryToJson(summary).dump(2) + "\n");

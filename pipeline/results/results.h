@@ -56,6 +56,9 @@ struct TrialRecord {
   std::optional<std::string> round_end;  // declutter, last pick of a round
   std::string pickbench_version, mujoco_version;
   std::map<std::string, double> timings;  // numeric timings; stages as "stage:<name>"
+  // Perturbed draws of the trial (pickbench run --perturb): how many, and the share that succeeded.
+  int perturbed_draws = 0;
+  double perturbed_success_fraction = 0;
 
   bool success() const { return outcome == "success"; }
   // "scenario 'x', planner 'y', trial 3" (and ", pick 2" for declutter), for messages.
@@ -136,6 +139,17 @@ struct DeclutterSummary {
   std::map<std::string, int> round_ends;           // clear, no_grasp, two_failures, ...
 };
 
+// Robust success under perturbation (pickbench run --perturb) for one scenario (or kAll) and
+// planner, over its plain trials that carry perturbed draws.
+struct RobustnessSummary {
+  std::string scenario, planner;
+  int trials = 0, draws = 0;   // trials, and perturbed draws in all
+  Rate nominal;                // the nominal outcome's success rate
+  double robust = 0;           // mean over trials of the share of draws that succeeded
+  Rate all_draws;              // trials that succeeded in every draw
+  int nominal_only = 0;        // nominal successes that succeeded in fewer than half the draws
+};
+
 struct PlannerTiming {
   int records = 0;
   double total_wall_s = 0;             // sum
@@ -150,6 +164,7 @@ struct Summary {
   std::vector<CaseResult> cases;                    // by scenario, then planner
   std::vector<PlannerComparison> comparisons;       // by (a, b), pooled first, then scenario
   std::vector<DeclutterSummary> declutter;          // by scenario, then planner
+  std::vector<RobustnessSummary> robustness;        // by scenario (kAll first), then planner
   std::map<std::string, PlannerTiming> timing;      // varies between runs
   std::vector<std::string> pickbench_versions, mujoco_versions;  // distinct, sorted
   bool all_passed = false;  // every case passed (false when there are no cases)
@@ -180,13 +195,13 @@ std::string SummaryMarkdown(const Summary& summary);
 // classname="pickbench.<planner>" time="s"> with a <failure message=...> when below threshold.
 std::string JUnitXml(const Summary& summary);
 
-// Write the above; throw InputError naming the file when it cannot be written.
+// Write the above; throw IoError naming the file when it cannot be written.
 void WriteSummaryJson(const Summary& summary, const std::filesystem::path& file);
 void WriteSummaryMarkdown(const Summary& summary, const std::filesystem::path& file);
 // Returns summary.all_passed.
 bool WriteJUnitXml(const Summary& summary, const std::filesystem::path& file);
 
-// Writes text to a file (binary, truncating); InputError naming the file on failure.
+// Writes text to a file (binary, truncating); IoError naming the file and errno on failure.
 void WriteTextFile(const std::filesystem::path& file, const std::string& text);
 
 // Percent with one decimal, e.g. "83.3 %"; and "83.3 % [71.2, 91.0]" with the interval.

@@ -24,6 +24,18 @@ void SafetyConfig::Validate(const ConfigCheck& c) const {
               std::string("axis ") + "xyz"[i] + ": must be below workspace_max");
 }
 
+void CameraConfig::Finish(const ConfigCheck& c) {
+  if (!c.Has("model")) return;
+  const CameraModel& m = FindCameraModel(model);
+  if (!c.Has("width")) width = m.width;
+  if (!c.Has("height")) height = m.height;
+  if (!c.Has("fy")) fy = m.fy;
+  if (!c.Has("noise")) noise = m.noise;
+  if (!c.Has("min_range")) min_range = m.min_range;
+  if (!c.Has("max_range")) max_range = m.max_range;
+  if (!c.Has("housing")) housing = m.housing;
+}
+
 RackGeometry MakeRackGeometry(const RackConfig& rk) {
   RackGeometry g;
   const Eigen::Isometry3d X_WR = rk.pose.ToIsometry();

@@ -16,6 +16,7 @@
 
 #include "pipeline/core/config.h"
 #include "pipeline/core/pose.h"
+#include "pipeline/robot/camera_model.h"
 #include "pipeline/robot/cell_collision.h"
 #include "pipeline/robot/rg2_geometry.h"
 #include "pipeline/robot/ur10_kinematics.h"
@@ -99,13 +100,20 @@ struct ObserveConfig {
   }
 };
 
-// The wrist camera: square pixels and a centred principal point (MuJoCo cameras have fovy
-// only), so fx = fy and cx, cy follow from the size.
+// The wrist camera: a model preset (pipeline/robot/camera_model.h) and any of its figures
+// overridden; square pixels and a centred principal point (MuJoCo cameras have fovy only), so
+// fx = fy and cx, cy follow from the size. The defaults are the kinect_v1 preset.
 struct CameraConfig {
+  std::string model = "kinect_v1";  // a preset: kinect_v1 | realsense_d435
   int width = 640;        // px
   int height = 480;       // px
   double fy = 525.0;      // px; vertical field of view = 2 atan(height / 2 / fy)
-  std::string noise = "kinect_v1";  // depth noise profile: ideal | kinect_v1
+  std::string noise = "kinect_v1";  // depth noise profile: ideal | kinect_v1 | realsense_d435
+  double noise_scale = 1.0;         // factor on the profile's axial noise (perturbations)
+  double min_range = 0.5;           // m, nearer surfaces give no reading
+  double max_range = 4.0;           // m, farther surfaces give no reading
+  // The camera body, in the collision model and the simulated scene (default: the Kinect's bar).
+  CameraHousing housing{{0.279, 0.038, 0.064}, {0.0, 0.0, -0.034}, 0.5};
   // Camera pose in the flange frame F (x, y, z in m; rpy of the optical frame: z forward, y
   // down). Default: beside the gripper, looking along the approach axis. The hand-eye
   // calibration of a real cell goes here.
@@ -117,13 +125,23 @@ struct CameraConfig {
   PB_CONFIG_STRUCT;
   template <class V>
   void Fields(V& v) {
+    v("model", model, OneOf{CameraModelNames()});
     v("width", width, Between(16, 4096));
     v("height", height, Between(16, 4096));
     v("fy", fy, Between(10.0, 10000.0));
-    v("noise", noise, OneOf{{"ideal", "kinect_v1"}});
+    v("noise", noise, OneOf{{"ideal", "kinect_v1", "realsense_d435"}});
+    v("noise_scale", noise_scale, Between(0.0, 10.0));
+    v("min_range", min_range, Between(0.01, 20.0));
+    v("max_range", max_range, Between(0.01, 50.0));
+    v("housing", housing);
     v("mount", mount);
     v("observe", observe);
     v("fixed", fixed);
+  }
+  // A model given in the file brings its preset; the other keys given beside it override it.
+  void Finish(const ConfigCheck& c);
+  void Validate(const ConfigCheck& c) const {
+    c.Require(min_range < max_range, "min_range", "must be below max_range");
   }
 };
 

@@ -473,7 +473,8 @@ Isometry3d MountPoseFromAngle(RobotPartMount mount, double theta) {
 }
 }  // namespace
 
-RobotCollisionModel RobotCollisionModel::Ur10Rg2(const Isometry3d& X_FC) {
+RobotCollisionModel RobotCollisionModel::Ur10Rg2(const Isometry3d& X_FC, const Eigen::Vector3d& housing_half,
+                                                 const Eigen::Vector3d& housing_centre) {
   PB_CHECK(IsRigid(X_FC), "X_FC is not a finite rigid transform:\n" << X_FC.matrix());
   RobotCollisionModel m;
   // Arm geoms as written in models/ur10.xml (fromto in MuJoCo body i), moved to DH frame i.
@@ -538,8 +539,9 @@ RobotCollisionModel RobotCollisionModel::Ur10Rg2(const Isometry3d& X_FC) {
   box("rg2_right_pad_col", M::kRightFingertip, at(0, pad_y, kRg2PadBelowLinkEnd), pad_half);
 
   // Wrist camera housing (sim/scene.cc), in the camera frame C at X_FC.
-  box("wrist_camera_housing", M::kDhFrame, X_FC * Eigen::Translation3d(kWristCameraHousingOffset),
-      kWristCameraHousingHalf);
+  PB_CHECK((housing_half.array() > 0).all() && housing_half.allFinite() && housing_centre.allFinite(),
+           "camera housing half extents " << housing_half.transpose() << ", centre " << housing_centre.transpose());
+  box("wrist_camera_housing", M::kDhFrame, X_FC * Eigen::Translation3d(housing_centre), housing_half);
   return m;
 }
 

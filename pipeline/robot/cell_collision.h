@@ -76,10 +76,6 @@ struct RobotPart {
 // angle; rg2_{left,right}_fingertip: at the link end, parallel to F) at this opening (m).
 Eigen::Isometry3d Rg2MountPose(RobotPartMount mount, double opening_m);
 
-// Wrist camera housing of sim/scene.cc (geom wrist_camera_housing): a box behind the optical
-// centre, in the camera frame C.
-inline const Eigen::Vector3d kWristCameraHousingHalf{0.035, 0.02, 0.03};     // m
-inline const Eigen::Vector3d kWristCameraHousingOffset{0.0, 0.0, -0.032};  // m, centre in C
 
 // The robot as convex primitives fixed in its moving frames.
 struct RobotCollisionModel {
@@ -87,11 +83,14 @@ struct RobotCollisionModel {
   Ur10Dh dh;
 
   // The collision geoms (group 3) of models/ur10.xml and models/rg2.xml plus the wrist camera
-  // housing at camera mount X_FC. The UR10 collision geoms are cylinders (and two capsules,
+  // housing (geom wrist_camera_housing of sim/scene.cc: a box of half extents housing_half
+  // centred at housing_centre in the camera frame C) at camera mount X_FC. The UR10 collision geoms are cylinders (and two capsules,
   // the link tubes), mirrored exactly; a capsule in place of a cylinder would reach r past
   // each end. The fixed base geom ur10_base_col is left out: it cannot move and rests 1 mm
   // above the pedestal by construction.
-  static RobotCollisionModel Ur10Rg2(const Eigen::Isometry3d& X_FC);
+  static RobotCollisionModel Ur10Rg2(const Eigen::Isometry3d& X_FC,
+                                     const Eigen::Vector3d& housing_half = {0.1395, 0.019, 0.032},
+                                     const Eigen::Vector3d& housing_centre = {0.0, 0.0, -0.034});
 
   // Index of the part with this name, -1 when absent.
   int PartIndex(const std::string& name) const;

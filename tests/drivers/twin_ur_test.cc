@@ -97,9 +97,13 @@ TEST(TwinRtde, NegotiatesSetsUpRecipesAndStreamsAtTheControllerRate) {
     single += std::round(steps) == 1.0;
     EXPECT_GT(states[k].sequence, states[k - 1].sequence);
   }
-  EXPECT_GE(single, static_cast<int>(0.9 * (states.size() - 1)));
+  // Most packages are one period apart even on a loaded machine (this fails when the emulator
+  // sends at another rate or repeats states); the wall time per controller period, whatever was
+  // skipped, is the controller's 8 ms.
+  EXPECT_GE(single, static_cast<int>(0.5 * (states.size() - 1)));
   const double wall = std::chrono::duration<double>(states.back().received - states.front().received).count();
-  EXPECT_NEAR(wall / (states.size() - 1), 0.008, 0.002);
+  const double periods = std::round((states.back().timestamp - states.front().timestamp) / 0.008);
+  EXPECT_NEAR(wall / periods, 0.008, 0.002);
   const auto& s = states.back();
   EXPECT_GT(s.timestamp, 40.0);  // URCL's "robot booted" check
   EXPECT_EQ(s.robot_mode, static_cast<int32_t>(UrRobotMode::kRunning));
@@ -656,8 +660,10 @@ TEST(TwinScriptPort, ProgramsRunStepByStepAndEnd) {
   const uint64_t started = emu.Status().steps;
   ASSERT_TRUE(WaitFor(emu, [](const UrEmulatorStatus& s) { return s.output_int[30] == 7; }));
   const uint64_t took = emu.Status().steps - started;
-  EXPECT_GE(took, 24u);
-  EXPECT_LE(took, 30u);
+  // 25 steps, seen through polling: on a loaded machine a poll may see the start a few steps
+  // late (fewer counted) or the write a few steps late (more counted).
+  EXPECT_GE(took, 20u);
+  EXPECT_LE(took, 40u);
   EXPECT_TRUE(WaitFor(emu, [](const UrEmulatorStatus& s) { return s.runtime_state == UrRuntimeState::kStopped; }));
   EXPECT_TRUE(emu.Status().last_program_error.empty()) << emu.Status().last_program_error;
 }

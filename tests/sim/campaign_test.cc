@@ -304,6 +304,39 @@ TEST(CampaignWorkers, ACrashedWorkerIsAnErrorRecordAndTheRunGoesOn) {
   }
 }
 
+// --perturb through the campaign: each plain trial gets its perturbed draws in its record (their
+// outcomes counted, none an error), and the results folder gets its images and summary.
+TEST(CampaignPerturb, EachTrialRecordsItsDraws) {
+  const auto dir = testing::ScratchDir("campaign_perturb");
+  CampaignOptions opt;
+  opt.backend = MakeSimBackend();
+  opt.inputs = {Write(dir, "ball.yaml", kFastBall)};
+  opt.planners = {"oracle"};
+  opt.trials = 2;
+  opt.jobs = 1;
+  opt.out = dir / "out";
+  opt.perturb = ParsePerturbation("friction=0.2,mass=0.2,size=0.05,mount=0.005", 2);
+  const CampaignSummary s = RunCampaign(opt);
+  ASSERT_EQ(s.records.size(), 2u);
+  for (const auto& r : s.records) {
+    ASSERT_TRUE(r.contains("perturbation")) << r.dump();
+    const auto& p = r["perturbation"];
+    EXPECT_EQ(p["draws"], 2);
+    int counted = 0;
+    for (const auto& [outcome, n] : p["outcomes"].items()) {
+      EXPECT_NE(outcome, "error") << p.dump();
+      counted += n.get<int>();
+    }
+    EXPECT_EQ(counted, 2);
+    EXPECT_NE(r["outcome"], "error") << r["message"];
+    EXPECT_TRUE(r["image"].is_string());
+    EXPECT_TRUE(std::filesystem::is_regular_file(opt.out / r["image"].get<std::string>()));
+  }
+  std::ifstream md(opt.out / "summary.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("obust"), std::string::npos) << text;
+}
+
 TEST(CampaignInput, BadInputIsRefusedBeforeAnythingRuns) {
   const auto dir = testing::ScratchDir("campaign_input");
   CampaignOptions opt;

@@ -96,7 +96,7 @@ cv::Mat Noisy(const cv::Mat& ideal, const KinectV1NoiseConfig& config, std::uint
 }
 
 TEST(DepthNoiseTest, ProfileNamesRoundTrip) {
-  for (auto p : {DepthNoiseProfile::kIdeal, DepthNoiseProfile::kKinectV1}) {
+  for (auto p : {DepthNoiseProfile::kIdeal, DepthNoiseProfile::kKinectV1, DepthNoiseProfile::kRealSenseD435}) {
     EXPECT_EQ(ParseDepthNoiseProfile(ToString(p)), p);
   }
   EXPECT_EQ(ToString(DepthNoiseProfile::kKinectV1), "kinect_v1");
@@ -620,6 +620,60 @@ TEST(DepthNoiseTest, TimingOfOneFrame) {
               total_ms / kRuns);
   RecordProperty("best_ms", std::to_string(best_ms));
   EXPECT_GT(Measure(depth).valid, 0);
+}
+
+}  // namespace
+}  // namespace pb
+
+namespace pb {
+namespace {
+
+// The realsense_d435 profile: Intel's depth RMS error model sigma_z = z^2 0.08 / (f b) on a
+// wall facing the camera (f = 433 px at 848 x 480, b = 50 mm: 3.7 mm at 1 m, 14.8 mm at 2 m),
+// correlated over its 7 x 7 window, and its working range from the camera config.
+TEST(DepthNoiseTest, RealSenseD435ProfileFollowsIntelsRmsModel) {
+  CameraConfig camera;
+  camera.model = "realsense_d435";
+  camera.noise = "realsense_d435";
+  camera.width = 848;
+  camera.height = 480;
+  camera.fy = 240.0 / std::tan(29.0 * M_PI / 180.0);
+  camera.min_range = 0.2;
+  camera.max_range = 10.0;
+  const KinectV1NoiseConfig c = DepthNoiseConfigFor(camera);
+  CameraIntrinsics k;
+  k.width = 848, k.height = 480, k.fx = k.fy = camera.fy, k.cx = 423.5, k.cy = 239.5;
+  for (double z : {1.0, 2.0}) {
+    SCOPED_TRACE(z);
+    const double model = z * z * 0.08 / (camera.fy * 0.05);
+    EXPECT_NEAR(KinectV1SigmaZ(c, z), model, 1e-12);
+    double sum = 0, sum_sq = 0;
+    long n = 0;
+    double corr = 0;
+    for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+      cv::Mat ideal(k.height, k.width, CV_32FC1, cv::Scalar(z));
+      cv::Mat depth = ideal.clone();
+      std::mt19937_64 rng(seed);
+      ApplyDepthNoise(DepthNoiseProfile::kRealSenseD435, c, k, cv::Mat(), depth, rng);
+      for (auto it = depth.begin<float>(); it != depth.end<float>(); ++it)
+        if (!std::isnan(*it)) sum += *it, sum_sq += static_cast<double>(*it) * *it, ++n;
+      corr += ResidualCorrelation(depth, ideal, 1, 0) / 6;
+    }
+    const double mean = sum / n, std = std::sqrt(sum_sq / n - mean * mean);
+    std::printf("[depth noise] d435 wall at %.1f m: std %.2f mm (Intel's model %.2f mm), lag-1 correlation %.2f\n",
+                z, std * 1e3, model * 1e3, corr);
+    EXPECT_NEAR(std, model, 0.06 * model);
+    EXPECT_GT(corr, 0.6);  // the 7 x 7 window: 6/7 without quantisation
+  }
+  // Its range: a wall at 0.15 m gives no reading, one at 0.25 m does.
+  camera.noise_scale = 2.0;
+  EXPECT_NEAR(DepthNoiseConfigFor(camera).sigma_quad, 2 * c.sigma_quad, 1e-15);
+  for (double z : {0.15, 0.25}) {
+    cv::Mat depth(k.height, k.width, CV_32FC1, cv::Scalar(z));
+    std::mt19937_64 rng(3);
+    ApplyDepthNoise(DepthNoiseProfile::kRealSenseD435, c, k, cv::Mat(), depth, rng);
+    EXPECT_EQ(cv::countNonZero(depth == depth) > 0, z > 0.2) << z;
+  }
 }
 
 }  // namespace

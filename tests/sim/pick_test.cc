@@ -45,7 +45,11 @@ TEST(Pick, OracleSucceedsOnEachPrimitive) {
 // each fixed primitive with the shipped GMMs.
 TEST(Pick, GmmHandlesFromTheFrameSucceedsOnEachPrimitive) {
   for (const char* name : {"upright_box", "upright_can", "centred_ball"}) {
-    const Scenario s = ScenarioOf(name);
+    Scenario s = ScenarioOf(name);
+    // A compact camera body (70 x 40 x 60 mm): this test is about perception. With the Kinect's
+    // 279 mm bar the upright box's grasps bring the bar against the shelf above
+    // (scenarios/default_suite.yaml).
+    s.cell.camera.housing = CameraHousing{};
     TrialConfig cfg = TrialConfigFor(s);
     cfg.planner = "gmm_handles";
     cfg.pick.hold_time = 0.5;

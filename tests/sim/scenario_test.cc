@@ -91,7 +91,7 @@ TEST(Scenario, NegativeAndOutOfRangeValues) {
                 .find("physics.integrator: unknown value 'implicitfast' (valid: Euler, RK4, implicit)"),
             std::string::npos);
   EXPECT_NE(ParseError(std::string("camera: {noise: kinect_v2}\n") + kOneBox)
-                .find("test.yaml:1: camera.noise: unknown value 'kinect_v2' (valid: ideal, kinect_v1)"),
+                .find("test.yaml:1: camera.noise: unknown value 'kinect_v2' (valid: ideal, kinect_v1, realsense_d435)"),
             std::string::npos);
 }
 

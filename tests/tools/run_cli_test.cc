@@ -133,5 +133,43 @@ TEST(RunCli, BadInputExitsTwo) {
   EXPECT_NE(merge.output.find("run.json"), std::string::npos) << merge.output;
 }
 
+// tools/records_check: the same run as the reference agrees; a reference whose outcome differs
+// exits 1; a missing reference exits 2.
+TEST(RunCli, RecordsCheckComparesARunWithItsReference) {
+  const auto dir = testing::ScratchDir("run_cli_records_check");
+  std::ofstream(dir / "box.yaml") << kFastBox;
+  const std::string run = (dir / "box.yaml").string() + " --trials 2 --jobs 1 --seed 5";
+  const CliRun ref = Pickbench("run " + run + " --out " + (dir / "ref").string());
+  ASSERT_LE(ref.code, 1) << ref.output;
+  const std::string script = "PICKBENCH=" + std::string(PICKBENCH_BINARY) + " RECORDS_CHECK_OUT=" +
+                             (dir / "new").string() + " " + testing::RepoPath("tools/records_check").string() + " ";
+  auto shell = [](const std::string& cmd) {
+    FILE* pipe = popen((cmd + " 2>&1").c_str(), "r");
+    std::string out;
+    char buf[512];
+    while (fgets(buf, sizeof buf, pipe)) out += buf;
+    return CliRun{WEXITSTATUS(pclose(pipe)), out};
+  };
+  const CliRun same = shell(script + (dir / "ref").string() + " " + run);
+  EXPECT_EQ(same.code, 0) << same.output;
+  EXPECT_NE(same.output.find("2 records agree on outcome,seed,target,handle, 0 differ"), std::string::npos)
+      << same.output;
+  // A reference whose first trial had another outcome.
+  std::ifstream in(dir / "ref" / "trials.jsonl");
+  std::string first, rest, line;
+  std::getline(in, first);
+  while (std::getline(in, line)) rest += line + "\n";
+  nlohmann::json j = nlohmann::json::parse(first);
+  j["outcome"] = j["outcome"] == "success" ? "slipped" : "success";
+  std::filesystem::create_directories(dir / "other");
+  std::ofstream(dir / "other" / "trials.jsonl") << j.dump() << "\n" << rest;
+  const CliRun differ = shell(script + (dir / "other").string() + " " + run);
+  EXPECT_EQ(differ.code, 1) << differ.output;
+  EXPECT_NE(differ.output.find("1 differ"), std::string::npos) << differ.output;
+  const CliRun missing = shell(script + (dir / "nothing_here").string() + " " + run);
+  EXPECT_EQ(missing.code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("no reference at"), std::string::npos) << missing.output;
+}
+
 }  // namespace
 }  // namespace pb

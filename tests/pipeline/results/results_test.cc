@@ -383,8 +383,8 @@ TEST(Writers, SummaryJsonMarkdownAndJUnit) {
   try {
     WriteSummaryJson(s, dir / "no_such_dir" / "summary.json");
     FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("summary.json: cannot open for writing"), std::string::npos) << e.what();
+  } catch (const IoError& e) {  // a failed write is a run-time failure (exit 1), naming the path
+    EXPECT_NE(std::string(e.what()).find("summary.json: cannot write"), std::string::npos) << e.what();
   }
 }
 
