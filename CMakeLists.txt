@@ -8,7 +8,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # All dependencies come from Debian 12 packages (see tools/setup).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs ml)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs ml ximgproc)
+find_package(Ceres 2.1 REQUIRED)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io features search kdtree segmentation)
 find_package(mujoco 2.2.2 REQUIRED)
 find_package(yaml-cpp REQUIRED)

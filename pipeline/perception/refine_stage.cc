@@ -1,0 +1,350 @@
+#include "pipeline/perception/refine_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/check.h"
+#include "pipeline/perception/planner_support.h"
+
+namespace pb {
+
+namespace {
+
+const double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// Unit normal (towards the camera, C) from the depth at +-step px; NaN when unknown.
+Eigen::Vector3d PixelNormal(const RgbdFrame& frame, int u, int v, int step) {
+  const CameraIntrinsics& k = frame.intrinsics;
+  auto point = [&](int uu, int vv, Eigen::Vector3d* p) {
+    if (uu < 0 || vv < 0 || uu >= frame.depth.cols || vv >= frame.depth.rows) return false;
+    const float z = frame.depth.at<float>(vv, uu);
+    if (!ValidDepth(z)) return false;
+    *p = k.Backproject(uu, vv, z);
+    return true;
+  };
+  Eigen::Vector3d c, a, b, d, e;
+  if (!point(u, v, &c)) return Eigen::Vector3d::Constant(kNan);
+  // Central differences where both sides exist, else one-sided.
+  Eigen::Vector3d du, dv;
+  const bool ra = point(u + step, v, &a), la = point(u - step, v, &b);
+  if (ra && la) du = a - b;
+  else if (ra) du = a - c;
+  else if (la) du = c - b;
+  else return Eigen::Vector3d::Constant(kNan);
+  const bool dn = point(u, v + step, &d), up = point(u, v - step, &e);
+  if (dn && up) dv = d - e;
+  else if (dn) dv = d - c;
+  else if (up) dv = c - e;
+  else return Eigen::Vector3d::Constant(kNan);
+  Eigen::Vector3d n = du.cross(dv);
+  if (!(n.norm() > 1e-12)) return Eigen::Vector3d::Constant(kNan);
+  n.normalize();
+  if (n.dot(c) > 0) n = -n;
+  return n;
+}
+
+struct CellKey {
+  long x, y, z;
+  bool operator==(const CellKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct CellHash {
+  std::size_t operator()(const CellKey& k) const {
+    return static_cast<std::size_t>(k.x * 73856093L ^ k.y * 19349663L ^ k.z * 83492791L);
+  }
+};
+CellKey Cell(const Eigen::Vector3d& p, double size) {
+  return {static_cast<long>(std::floor(p.x() / size)), static_cast<long>(std::floor(p.y() / size)),
+          static_cast<long>(std::floor(p.z() / size))};
+}
+
+}  // namespace
+
+void ValidateParams(const RefineParams& p) {
+  PB_CHECK(p.alpha >= 0.0 && p.alpha <= 1.0, "RefineParams.alpha = " << p.alpha << " (need [0, 1])");
+  const PromptRegionParams& r = p.region;
+  PB_CHECK(r.seed_search_px >= 0 && r.normal_step_px >= 1,
+           "PromptRegionParams: seed_search_px " << r.seed_search_px << ", normal_step_px " << r.normal_step_px);
+  PB_CHECK(r.max_depth_jump > 0.0 && r.max_colour_step >= 0.0 && r.max_normal_step >= 0.0,
+           "PromptRegionParams thresholds: " << r.max_depth_jump << ", " << r.max_colour_step << ", "
+                                             << r.max_normal_step);
+  PB_CHECK(r.max_radius > 0.0 && r.min_points >= 20,
+           "PromptRegionParams: max_radius " << r.max_radius << ", min_points " << r.min_points << " (need >= 20)");
+  PB_CHECK(p.voxel > 0.0 && p.density_radius > 0.0 && p.density_ratio >= 0.0,
+           "RefineParams filters: voxel " << p.voxel << ", density radius " << p.density_radius << ", ratio "
+                                          << p.density_ratio);
+  PB_CHECK(p.max_normal_angle > 0.0 && p.max_normal_angle <= 3.1416,
+           "RefineParams.max_normal_angle = " << p.max_normal_angle);
+  PB_CHECK(p.max_prompts >= 1, "RefineParams.max_prompts = " << p.max_prompts);
+  PB_CHECK(p.no_centroid_distance >= 0.0 && p.width_margin >= 0.0 && p.scene_stride >= 1,
+           "RefineParams: no_centroid_distance " << p.no_centroid_distance << ", width_margin "
+                                                 << p.width_margin << ", scene_stride " << p.scene_stride);
+  ValidateParams(p.fit);
+  ValidateParams(p.clearance);
+}
+
+RefineRegion GrowPromptRegion(const RgbdFrame& frame, int u0, int v0, const RefineParams& P) {
+  ValidateParams(P);
+  const PromptRegionParams& R = P.region;
+  RefineRegion out;
+  const int W = frame.depth.cols, H = frame.depth.rows;
+  if (u0 < 0 || v0 < 0 || u0 >= W || v0 >= H) {
+    std::ostringstream os;
+    os << "the prompt pixel (" << u0 << ", " << v0 << ") lies outside the " << W << "x" << H << " image";
+    out.reason = os.str();
+    return out;
+  }
+  // The nearest pixel with depth, within seed_search_px.
+  int su = -1, sv = -1;
+  for (int r = 0; r <= R.seed_search_px && su < 0; ++r)
+    for (int dv = -r; dv <= r && su < 0; ++dv)
+      for (int du = -r; du <= r; ++du) {
+        if (std::max(std::abs(du), std::abs(dv)) != r) continue;
+        const int u = u0 + du, v = v0 + dv;
+        if (u < 0 || v < 0 || u >= W || v >= H || !ValidDepth(frame.depth.at<float>(v, u))) continue;
+        su = u;
+        sv = v;
+        break;
+      }
+  if (su < 0) {
+    out.reason = "no depth within " + std::to_string(R.seed_search_px) + " px of the prompt pixel";
+    return out;
+  }
+  out.seed_pixel = sv * W + su;
+  const CameraIntrinsics& k = frame.intrinsics;
+  const Eigen::Vector3d seed = k.Backproject(su, sv, frame.depth.at<float>(sv, su));
+  // The window the region can reach; colours in CIELAB there.
+  const double z_near = std::max(seed.z() - R.max_radius, 0.05);
+  const int hu = static_cast<int>(std::ceil(R.max_radius * k.fx / z_near));
+  const int hv = static_cast<int>(std::ceil(R.max_radius * k.fy / z_near));
+  const cv::Rect win = cv::Rect(su - hu, sv - hv, 2 * hu + 1, 2 * hv + 1) & cv::Rect(0, 0, W, H);
+  cv::Mat rgb_f, lab;
+  frame.rgb(win).convertTo(rgb_f, CV_32FC3, 1.0 / 255.0);
+  cv::cvtColor(rgb_f, lab, cv::COLOR_RGB2Lab);
+  std::vector<Eigen::Vector3d> normal_cache(static_cast<std::size_t>(win.area()), Eigen::Vector3d::Constant(kNan));
+  std::vector<char> normal_done(static_cast<std::size_t>(win.area()), 0), visited(static_cast<std::size_t>(win.area()), 0);
+  auto local = [&](int u, int v) { return (v - win.y) * win.width + (u - win.x); };
+  auto normal = [&](int u, int v) -> const Eigen::Vector3d& {
+    const std::size_t i = static_cast<std::size_t>(local(u, v));
+    if (!normal_done[i]) {
+      normal_cache[i] = PixelNormal(frame, u, v, R.normal_step_px);
+      normal_done[i] = 1;
+    }
+    return normal_cache[i];
+  };
+  const double cos_normal = std::cos(R.max_normal_step);
+  std::deque<std::pair<int, int>> queue{{su, sv}};
+  visited[static_cast<std::size_t>(local(su, sv))] = 1;
+  const int du4[4] = {1, -1, 0, 0}, dv4[4] = {0, 0, 1, -1};
+  while (!queue.empty()) {
+    const auto [u, v] = queue.front();
+    queue.pop_front();
+    out.pixels.push_back(v * W + u);
+    const float z = frame.depth.at<float>(v, u);
+    const cv::Vec3f& c = lab.at<cv::Vec3f>(v - win.y, u - win.x);
+    for (int j = 0; j < 4; ++j) {
+      const int nu = u + du4[j], nv = v + dv4[j];
+      if (!win.contains(cv::Point(nu, nv))) continue;
+      const std::size_t li = static_cast<std::size_t>(local(nu, nv));
+      if (visited[li]) continue;
+      const float zn = frame.depth.at<float>(nv, nu);
+      if (!ValidDepth(zn) || std::abs(zn - z) > R.max_depth_jump * z) continue;
+      if ((k.Backproject(nu, nv, zn) - seed).norm() > R.max_radius) continue;
+      const cv::Vec3f& cn = lab.at<cv::Vec3f>(nv - win.y, nu - win.x);
+      bool join = cv::norm(cn - c) < R.max_colour_step;
+      if (!join) {
+        const Eigen::Vector3d& a = normal(u, v);
+        const Eigen::Vector3d& b = normal(nu, nv);
+        join = a.allFinite() && b.allFinite() && a.dot(b) >= cos_normal;
+      }
+      if (!join) continue;
+      visited[li] = 1;
+      queue.emplace_back(nu, nv);
+    }
+  }
+  if (static_cast<int>(out.pixels.size()) < R.min_points) {
+    out.reason = "the prompt region has " + std::to_string(out.pixels.size()) + " px (need >= " +
+                 std::to_string(R.min_points) + ")";
+    return out;
+  }
+  // IV.C post-processing. Downsampling: the mean point and normal per voxel.
+  struct Voxel {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
+    int count = 0, normals = 0;
+  };
+  std::unordered_map<CellKey, Voxel, CellHash> voxels;
+  for (int idx : out.pixels) {
+    const int u = idx % W, v = idx / W;
+    const Eigen::Vector3d p = k.Backproject(u, v, frame.depth.at<float>(v, u));
+    Voxel& vx = voxels[Cell(p, P.voxel)];
+    vx.p += p;
+    ++vx.count;
+    const Eigen::Vector3d n = win.contains(cv::Point(u, v)) ? normal(u, v) : PixelNormal(frame, u, v, R.normal_step_px);
+    if (n.allFinite()) {
+      vx.n += n;
+      ++vx.normals;
+    }
+  }
+  std::vector<Eigen::Vector3d> pts, nrm;
+  for (auto& [key, vx] : voxels) {
+    if (vx.normals == 0 || !(vx.n.norm() > 1e-9)) continue;
+    pts.push_back(vx.p / vx.count);
+    nrm.push_back(vx.n.normalized());
+  }
+  // Outlier removal: points with a lower local density than the average (neighbour counts
+  // within density_radius, from a hash grid of that cell size).
+  std::unordered_map<CellKey, std::vector<int>, CellHash> grid;
+  for (std::size_t i = 0; i < pts.size(); ++i) grid[Cell(pts[i], P.density_radius)].push_back(static_cast<int>(i));
+  std::vector<int> density(pts.size(), 0);
+  const double r2 = P.density_radius * P.density_radius;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const CellKey c = Cell(pts[i], P.density_radius);
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find({c.x + dx, c.y + dy, c.z + dz});
+          if (it == grid.end()) continue;
+          for (int j : it->second) density[i] += (pts[static_cast<std::size_t>(j)] - pts[i]).squaredNorm() <= r2;
+        }
+  }
+  const double mean_density =
+      pts.empty() ? 0.0 : std::accumulate(density.begin(), density.end(), 0.0) / static_cast<double>(pts.size());
+  const double cos_view = std::cos(P.max_normal_angle);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (density[i] < P.density_ratio * mean_density) continue;
+    // Normal filtering: keep surfaces that face the camera (normal near -z of C).
+    if (-nrm[i].z() < cos_view) continue;
+    out.points.push_back(pts[i]);
+    out.normals.push_back(nrm[i]);
+  }
+  if (out.points.size() < 20) {
+    out.reason = "post-processing left " + std::to_string(out.points.size()) + " point(s) of " +
+                 std::to_string(pts.size()) + " voxels (need >= 20)";
+    return out;
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : out.points) mean += p;
+  out.match = MatchPrimitive(out.points, out.normals, mean.normalized(), P.fit);
+  if (!out.match.ok()) out.reason = out.match.reason;
+  return out;
+}
+
+std::vector<GraspHandle> RefineHandles(const RgbdFrame& frame, const std::vector<GraspHandle>& handles,
+                                       const GripperSpec& g, const RefineParams& P, RefineDebug* debug) {
+  ValidateParams(P);
+  PB_CHECK(debug != nullptr, "RefineHandles: debug must not be null");
+  const int n = static_cast<int>(handles.size());
+  debug->regions.clear();
+  debug->region_of.assign(static_cast<std::size_t>(n), -1);
+  debug->q.assign(static_cast<std::size_t>(n), 0.0);
+  debug->dist.assign(static_cast<std::size_t>(n), P.no_centroid_distance);
+  debug->moved.assign(static_cast<std::size_t>(n), 0.0);
+  if (n == 0) return {};
+  const int W = frame.depth.cols, H = frame.depth.rows;
+  const Eigen::Isometry3d X_CB = frame.X_BC.inverse();
+  std::vector<int> label(static_cast<std::size_t>(W) * static_cast<std::size_t>(H), -1);
+  // Step 1-3 per prompt.
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d p_B = handles[static_cast<std::size_t>(i)].position();
+    if (!p_B.allFinite()) continue;
+    const Eigen::Vector3d p_C = X_CB * p_B;
+    if (!(p_C.z() > 0.05)) continue;
+    const Eigen::Vector2d px = frame.intrinsics.Project(p_C);
+    const long u = std::lround(px.x()), v = std::lround(px.y());
+    if (u < 0 || v < 0 || u >= W || v >= H) continue;
+    const int at = label[static_cast<std::size_t>(v * W + u)];
+    if (at >= 0) {
+      debug->region_of[static_cast<std::size_t>(i)] = at;
+      continue;
+    }
+    if (static_cast<int>(debug->regions.size()) >= P.max_prompts) continue;
+    RefineRegion r = GrowPromptRegion(frame, static_cast<int>(u), static_cast<int>(v), P);
+    const int id = static_cast<int>(debug->regions.size());
+    for (int idx : r.pixels)
+      if (label[static_cast<std::size_t>(idx)] < 0) label[static_cast<std::size_t>(idx)] = id;
+    debug->region_of[static_cast<std::size_t>(i)] = id;
+    debug->regions.push_back(std::move(r));
+  }
+  // Q normalised over the handles of this frame.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& h : handles)
+    if (std::isfinite(h.score)) {
+      lo = std::min(lo, h.score);
+      hi = std::max(hi, h.score);
+    }
+  const SceneCloud scene = MakeSceneCloud(frame, P.scene_stride);
+  const double max_span = g.max_opening - 2 * P.width_margin;
+  struct Out {
+    GraspHandle h;
+    double score;
+  };
+  std::vector<Out> outs;
+  for (int i = 0; i < n; ++i) {
+    GraspHandle h = handles[static_cast<std::size_t>(i)];
+    const double q = !std::isfinite(h.score) ? 0.0 : hi > lo ? (h.score - lo) / (hi - lo) : 1.0;
+    debug->q[static_cast<std::size_t>(i)] = q;
+    const int ri = debug->region_of[static_cast<std::size_t>(i)];
+    double dist = P.no_centroid_distance;
+    if (ri >= 0 && debug->regions[static_cast<std::size_t>(ri)].ok()) {
+      const FittedPrimitive& prim = debug->regions[static_cast<std::size_t>(ri)].match.best;
+      const Eigen::Vector3d c_B = frame.X_BC * prim.centroid;
+      const double size = std::max(prim.Size(), 0.01);
+      // Step 5: slide the pads towards the centroid in the tool's x-y plane.
+      const Eigen::Vector3d x = h.X_BT.linear().col(0), y = h.X_BT.linear().col(1);
+      const Eigen::Vector3d delta = c_B - h.position();
+      const Eigen::Vector3d move = delta.dot(x) * x + delta.dot(y) * y;
+      const double span = prim.SpanAlong(X_CB.linear() * y);
+      const double width = span <= max_span ? std::max(h.width, span) : h.width;
+      const double opening = std::min(g.max_opening, width + 2 * P.clearance.opening_margin);
+      const SceneCloud local = LocalScene(scene, c_B, size + P.clearance.scene_radius);
+      for (double f : {1.0, 0.5, 0.25}) {
+        Eigen::Isometry3d X = h.X_BT;
+        X.translation() += f * move;
+        if (!HandleIsClear(X, opening, local, g, P.clearance)) continue;
+        h.X_BT = X;
+        h.width = width;
+        debug->moved[static_cast<std::size_t>(i)] = (f * move).norm();
+        break;
+      }
+      dist = (h.position() - c_B).norm() / size;
+      if (h.shape == PrimitiveShape::kUnknown) h.shape = prim.shape;
+    }
+    debug->dist[static_cast<std::size_t>(i)] = dist;
+    const double score = P.alpha * q - (1.0 - P.alpha) * dist;
+    h.score = score;
+    outs.push_back({h, score});
+  }
+  std::stable_sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) { return a.score > b.score; });
+  std::vector<GraspHandle> result;
+  for (const Out& o : outs) result.push_back(o.h);
+  return result;
+}
+
+RefinePlanner::RefinePlanner(std::unique_ptr<GraspPlanner> inner, RefineParams params)
+    : inner_(std::move(inner)), params_(std::move(params)) {
+  PB_CHECK(inner_ != nullptr, "RefinePlanner: no inner planner");
+  ValidateParams(params_);
+}
+
+PlanResult RefinePlanner::Plan(const RgbdFrame& frame, const std::string& target, const GripperSpec& gripper,
+                               std::mt19937_64& rng) {
+  debug_ = RefineDebug{};
+  PlanResult out = inner_->Plan(frame, target, gripper, rng);
+  debug_.inner = out;
+  if (out.handles.empty() || !FrameProblem(frame).empty()) return out;
+  StageClock clock(&out);
+  out.handles = RefineHandles(frame, out.handles, gripper, params_, &debug_);
+  clock.Mark("refine");
+  for (auto& h : out.handles) h.planner = name();
+  if (out.detected_shape == PrimitiveShape::kUnknown && !debug_.regions.empty() && debug_.regions.front().ok())
+    out.detected_shape = debug_.regions.front().match.best.shape;
+  return out;
+}
+
+}  // namespace pb
