@@ -48,11 +48,12 @@ struct GraphSegmentParams {
   // Depth enters in these units (m): 0.001 = millimetres, so a 1 cm step weighs 7 and a
   // colour step of 70 levels weighs 7 (the paper gives no units; chosen).
   double depth_unit = 0.001;
-  // Felzenszwalb-Huttenlocher parameters (cv::ximgproc::segmentation): Gaussian smoothing,
-  // the threshold constant k of tau = k / |C|, the smallest segment (chosen on rendered
-  // bins; FH's own defaults are 0.8, 300 and 20 on 8-bit colour).
-  double sigma = 0.8;
-  double k = 60.0;
+  // Felzenszwalb-Huttenlocher parameters (cv::ximgproc::segmentation): Gaussian smoothing
+  // (px), the threshold constant k of tau = k / |C|, the smallest segment. Chosen on ray-cast
+  // and rendered bins (FH's paper uses 0.8, 300 and 20 on 8-bit colour; with the weights the
+  // feature steps here are about a tenth of those, and sigma 0.8 over-segments noisy depth).
+  double sigma = 0.5;
+  double k = 150.0;
   int min_size = 60;            // px
 };
 

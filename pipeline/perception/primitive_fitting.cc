@@ -27,29 +27,37 @@ struct SphereResidual {
   Eigen::Vector3d p_;
 };
 
-// Residual of eq. 6: the distance to the axis (P0, a) minus r.
+// Residual of eq. 6 on a cylinder with end caps: the signed distance to the surface of the
+// finite cylinder with centre P0, unit axis a, radius r and half length hl (the caps that a
+// camera sees on upright cylinders are part of the object, as a box's faces are).
 struct CylinderResidual {
   explicit CylinderResidual(const Eigen::Vector3d& p) : p_(p) {}
   template <typename T>
-  bool operator()(const T* p0, const T* a, const T* r, T* res) const {
+  bool operator()(const T* p0, const T* a, const T* r, const T* hl, T* res) const {
     const T d[3] = {T(p_.x()) - p0[0], T(p_.y()) - p0[1], T(p_.z()) - p0[2]};
     const T s = d[0] * a[0] + d[1] * a[1] + d[2] * a[2];
     const T w[3] = {d[0] - s * a[0], d[1] - s * a[1], d[2] - s * a[2]};
-    res[0] = ceres::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + T(1e-18)) - r[0];
+    const T dr = ceres::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + T(1e-18)) - r[0];
+    const T dz = ceres::abs(s) - hl[0];
+    if (dr > T(0) || dz > T(0)) {
+      const T er = dr > T(0) ? dr : T(0), ez = dz > T(0) ? dz : T(0);
+      res[0] = ceres::sqrt(er * er + ez * ez + T(1e-18));
+    } else {
+      res[0] = dr > dz ? dr : dz;
+    }
     return true;
   }
   Eigen::Vector3d p_;
 };
 
-// The axis point P0 slides freely along the axis: pin it to the section through `c0`.
-struct CylinderGauge {
-  explicit CylinderGauge(const Eigen::Vector3d& c0) : c0_(c0) {}
+struct LengthPrior {
+  explicit LengthPrior(double weight) : w_(weight) {}
   template <typename T>
-  bool operator()(const T* p0, const T* a, T* res) const {
-    res[0] = (p0[0] - T(c0_.x())) * a[0] + (p0[1] - T(c0_.y())) * a[1] + (p0[2] - T(c0_.z())) * a[2];
+  bool operator()(const T* hl, T* res) const {
+    res[0] = T(w_) * hl[0];
     return true;
   }
-  Eigen::Vector3d c0_;
+  double w_;
 };
 
 // Signed distance to the surface of a box with centre c, rotation R0 * R(w) and half
@@ -270,33 +278,43 @@ FittedPrimitive FitCylinder(const std::vector<Eigen::Vector3d>& pts_in, const st
     p0 = mean + circle.centre.x() * e1 + circle.centre.y() * e2;
   }
   r = std::clamp(r, p.min_radius, p.max_radius);
+  // Centre and half length from the points' span along the axis.
+  double lo0 = 1e9, hi0 = -1e9;
+  for (const auto& q : pts) {
+    lo0 = std::min(lo0, (q - p0).dot(a0));
+    hi0 = std::max(hi0, (q - p0).dot(a0));
+  }
+  p0 += 0.5 * (lo0 + hi0) * a0;
+  double hl = std::clamp(0.5 * (hi0 - lo0), 0.003, p.max_half_extent);
   double P0[3] = {p0.x(), p0.y(), p0.z()}, a[3] = {a0.x(), a0.y(), a0.z()};
   ceres::Problem problem;
   for (const auto& q : pts)
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 3, 1>(new CylinderResidual(q)),
-        new ceres::HuberLoss(p.huber_delta), P0, a, &r);
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CylinderGauge, 1, 3, 3>(new CylinderGauge(p0)),
-                           nullptr, P0, a);
+        new ceres::AutoDiffCostFunction<CylinderResidual, 1, 3, 3, 1, 1>(new CylinderResidual(q)),
+        new ceres::HuberLoss(p.huber_delta), P0, a, &r, &hl);
+  if (p.box_size_prior > 0.0)
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LengthPrior, 1, 1>(new LengthPrior(p.box_size_prior)),
+                             nullptr, &hl);
   problem.SetManifold(a, new ceres::SphereManifold<3>());
   problem.SetParameterLowerBound(&r, 0, p.min_radius);
   problem.SetParameterUpperBound(&r, 0, p.max_radius);
+  problem.SetParameterLowerBound(&hl, 0, 0.002);
+  problem.SetParameterUpperBound(&hl, 0, p.max_half_extent);
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(p), &problem, &summary);
   f.converged = summary.IsSolutionUsable();
   f.axis = Eigen::Vector3d(a[0], a[1], a[2]).normalized();
   f.radius = r;
-  const Eigen::Vector3d P(P0[0], P0[1], P0[2]);
-  double lo = 1e9, hi = -1e9;
+  f.length = 2 * hl;
+  f.centroid = Eigen::Vector3d(P0[0], P0[1], P0[2]);
   std::vector<double> e;
+  const double an[3] = {f.axis.x(), f.axis.y(), f.axis.z()};
   for (const auto& q : pts) {
-    const double s = (q - P).dot(f.axis);
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
-    e.push_back(((q - P) - s * f.axis).norm() - r);
+    double res = 0;
+    const CylinderResidual cost(q);
+    cost(P0, an, &r, &hl, &res);
+    e.push_back(res);
   }
-  f.length = hi - lo;
-  f.centroid = P + 0.5 * (lo + hi) * f.axis;
   f.robust_error = MeanRho(e, p.huber_delta);
   if (!f.converged || !f.centroid.allFinite() || !f.axis.allFinite())
     f.reason = "cylinder fit: Ceres found no usable solution";
@@ -387,7 +405,8 @@ FittedPrimitive FitBox(const std::vector<Eigen::Vector3d>& pts_in, const std::ve
   std::vector<double> e;
   for (const auto& q : pts) {
     double r = 0;
-    BoxResidual(q, R0)(c, w, h, &r);
+    const BoxResidual cost(q, R0);
+    cost(c, w, h, &r);
     e.push_back(r);
   }
   f.robust_error = MeanRho(e, p.huber_delta);

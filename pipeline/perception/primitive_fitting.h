@@ -1,14 +1,17 @@
 // Shape matching of the grasp-refinement paper (Hong et al., "Plug-and-play shape matching
 // module", section IV.D): a partial point cloud is fitted with a box, a cylinder and a sphere,
 // each by minimising the mean Huber loss (eq. 3-4) of its point-to-surface residuals with
-// Ceres (sphere eq. 5, cylinder eq. 6-7, box: the distance to the box surface); the primitive
+// Ceres (sphere eq. 5; cylinder eq. 6-7, here with end caps: the signed distance to a finite
+// cylinder, since the caps a camera sees are part of the object; box: the signed distance to
+// the box surface); the primitive
 // with the lowest mean robust error wins (model selection, IV.D.3); when every error exceeds
 // tau_robust the cloud is a non-primitive. The covariance descriptor (eq. 1-2) classifies
 // planar patches (P / S > tau_plane), which only a box explains.
 //
 // A single view does not see an object's back: a box's extent along an unseen axis is
-// undetermined, so a weak prior on the box's half extents picks the smallest box that holds
-// the points (not in the paper, which does not say how it resolves this). Radii are bounded.
+// undetermined, so a weak prior on the box's half extents (and the cylinder's half length)
+// picks the smallest primitive that holds the points (not in the paper, which does not say
+// how it resolves this). Radii are bounded.
 //
 // Frames and units: any Cartesian frame, metres; `view_dir` is the direction from the camera
 // to the points in that frame. Data problems are reasons; bad parameters throw CheckError.
@@ -41,14 +44,13 @@ void ValidateParams(const PrimitiveFitParams& params);
 // One fitted primitive.
 struct FittedPrimitive {
   PrimitiveShape shape = PrimitiveShape::kUnknown;
-  // The volume centroid: box centre, sphere centre, cylinder axis point in the middle of
-  // the points' span along the axis.
+  // The volume centroid: box, sphere and (finite) cylinder centre.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // box: edge directions (columns)
   Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // box, m
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();     // cylinder, unit
   double radius = 0.0;   // m, cylinder and sphere
-  double length = 0.0;   // m, cylinder: span of the points along the axis
+  double length = 0.0;   // m, cylinder: length between the caps
   double robust_error = 0.0;  // mean Huber loss of eq. 3 at the solution (m^2)
   bool converged = false;
   std::string reason;    // why the fit failed (empty when it did not)

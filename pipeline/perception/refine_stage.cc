@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -71,11 +70,10 @@ void ValidateParams(const RefineParams& p) {
   const PromptRegionParams& r = p.region;
   PB_CHECK(r.seed_search_px >= 0 && r.normal_step_px >= 1,
            "PromptRegionParams: seed_search_px " << r.seed_search_px << ", normal_step_px " << r.normal_step_px);
-  PB_CHECK(r.max_depth_jump > 0.0 && r.max_colour_step >= 0.0 && r.max_normal_step >= 0.0,
-           "PromptRegionParams thresholds: " << r.max_depth_jump << ", " << r.max_colour_step << ", "
-                                             << r.max_normal_step);
-  PB_CHECK(r.max_radius > 0.0 && r.min_points >= 20,
-           "PromptRegionParams: max_radius " << r.max_radius << ", min_points " << r.min_points << " (need >= 20)");
+  PB_CHECK(r.crop_radius > 0.0 && r.min_points >= 20,
+           "PromptRegionParams: crop_radius " << r.crop_radius << ", min_points " << r.min_points << " (need >= 20)");
+  ValidateParams(r.hole_fill);
+  ValidateParams(r.segmentation);
   PB_CHECK(p.voxel > 0.0 && p.density_radius > 0.0 && p.density_ratio >= 0.0,
            "RefineParams filters: voxel " << p.voxel << ", density radius " << p.density_radius << ", ratio "
                                           << p.density_ratio);
@@ -118,56 +116,23 @@ RefineRegion GrowPromptRegion(const RgbdFrame& frame, int u0, int v0, const Refi
   }
   out.seed_pixel = sv * W + su;
   const CameraIntrinsics& k = frame.intrinsics;
-  const Eigen::Vector3d seed = k.Backproject(su, sv, frame.depth.at<float>(sv, su));
-  // The window the region can reach; colours in CIELAB there.
-  const double z_near = std::max(seed.z() - R.max_radius, 0.05);
-  const int hu = static_cast<int>(std::ceil(R.max_radius * k.fx / z_near));
-  const int hv = static_cast<int>(std::ceil(R.max_radius * k.fy / z_near));
+  const float z_seed = frame.depth.at<float>(sv, su);
+  // The window around the seed, segmented on colour and depth; the seed's segment.
+  const double z_near = std::max(static_cast<double>(z_seed) - R.crop_radius, 0.05);
+  const int hu = static_cast<int>(std::ceil(R.crop_radius * k.fx / z_near));
+  const int hv = static_cast<int>(std::ceil(R.crop_radius * k.fy / z_near));
   const cv::Rect win = cv::Rect(su - hu, sv - hv, 2 * hu + 1, 2 * hv + 1) & cv::Rect(0, 0, W, H);
-  cv::Mat rgb_f, lab;
-  frame.rgb(win).convertTo(rgb_f, CV_32FC3, 1.0 / 255.0);
-  cv::cvtColor(rgb_f, lab, cv::COLOR_RGB2Lab);
-  std::vector<Eigen::Vector3d> normal_cache(static_cast<std::size_t>(win.area()), Eigen::Vector3d::Constant(kNan));
-  std::vector<char> normal_done(static_cast<std::size_t>(win.area()), 0), visited(static_cast<std::size_t>(win.area()), 0);
-  auto local = [&](int u, int v) { return (v - win.y) * win.width + (u - win.x); };
-  auto normal = [&](int u, int v) -> const Eigen::Vector3d& {
-    const std::size_t i = static_cast<std::size_t>(local(u, v));
-    if (!normal_done[i]) {
-      normal_cache[i] = PixelNormal(frame, u, v, R.normal_step_px);
-      normal_done[i] = 1;
-    }
-    return normal_cache[i];
-  };
-  const double cos_normal = std::cos(R.max_normal_step);
-  std::deque<std::pair<int, int>> queue{{su, sv}};
-  visited[static_cast<std::size_t>(local(su, sv))] = 1;
-  const int du4[4] = {1, -1, 0, 0}, dv4[4] = {0, 0, 1, -1};
-  while (!queue.empty()) {
-    const auto [u, v] = queue.front();
-    queue.pop_front();
-    out.pixels.push_back(v * W + u);
-    const float z = frame.depth.at<float>(v, u);
-    const cv::Vec3f& c = lab.at<cv::Vec3f>(v - win.y, u - win.x);
-    for (int j = 0; j < 4; ++j) {
-      const int nu = u + du4[j], nv = v + dv4[j];
-      if (!win.contains(cv::Point(nu, nv))) continue;
-      const std::size_t li = static_cast<std::size_t>(local(nu, nv));
-      if (visited[li]) continue;
-      const float zn = frame.depth.at<float>(nv, nu);
-      if (!ValidDepth(zn) || std::abs(zn - z) > R.max_depth_jump * z) continue;
-      if ((k.Backproject(nu, nv, zn) - seed).norm() > R.max_radius) continue;
-      const cv::Vec3f& cn = lab.at<cv::Vec3f>(nv - win.y, nu - win.x);
-      bool join = cv::norm(cn - c) < R.max_colour_step;
-      if (!join) {
-        const Eigen::Vector3d& a = normal(u, v);
-        const Eigen::Vector3d& b = normal(nu, nv);
-        join = a.allFinite() && b.allFinite() && a.dot(b) >= cos_normal;
-      }
-      if (!join) continue;
-      visited[li] = 1;
-      queue.emplace_back(nu, nv);
-    }
+  const DepthSegmentation seg = SegmentRgbdCrop(frame, win, R.hole_fill, R.segmentation);
+  if (!seg.ok()) {
+    out.reason = "prompt segmentation: " + seg.reason;
+    return out;
   }
+  const int seed_label = seg.labels.at<int>(sv - win.y, su - win.x);
+  for (const DepthSegment& s : seg.segments)
+    if (s.label == seed_label)
+      for (int idx : s.pixels)
+        if (ValidDepth(frame.depth.at<float>(idx / W, idx % W))) out.pixels.push_back(idx);
+  auto normal = [&](int u, int v) { return PixelNormal(frame, u, v, R.normal_step_px); };
   if (static_cast<int>(out.pixels.size()) < R.min_points) {
     out.reason = "the prompt region has " + std::to_string(out.pixels.size()) + " px (need >= " +
                  std::to_string(R.min_points) + ")";
@@ -185,7 +150,7 @@ RefineRegion GrowPromptRegion(const RgbdFrame& frame, int u0, int v0, const Refi
     Voxel& vx = voxels[Cell(p, P.voxel)];
     vx.p += p;
     ++vx.count;
-    const Eigen::Vector3d n = win.contains(cv::Point(u, v)) ? normal(u, v) : PixelNormal(frame, u, v, R.normal_step_px);
+    const Eigen::Vector3d n = normal(u, v);
     if (n.allFinite()) {
       vx.n += n;
       ++vx.normals;

@@ -1,9 +1,10 @@
 // The `+refine` stage (Hong et al., "Plug-and-play shape matching module for zero-shot
 // mesh-free grasp refinement"), as a GraspPlanner decorator over any planner:
 //   step 1 (IV.B): each handle's tool centre, projected into the image, is the prompt of a
-//                  segmentation: a region grown from that pixel over depth-continuous
-//                  neighbours that agree in colour or in normal (the paper prompts FastSAM;
-//                  no such model is packaged, so the region growing stands in for it);
+//                  segmentation: the segment holding that pixel in a class-agnostic graph
+//                  segmentation of colour and depth around it (depth_segmentation.h; the
+//                  paper prompts FastSAM, a learnt model that Debian does not package, so the
+//                  Felzenszwalb-Huttenlocher segmentation on colour + depth stands in for it);
 //   step 2 (IV.C): the region's points downsampled (voxel grid), points of lower local
 //                  density than the average removed, points whose normals turn away from the
 //                  camera's axis removed;
@@ -24,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/perception/depth_segmentation.h"
 #include "pipeline/perception/handle_search.h"
 #include "pipeline/perception/primitive_fitting.h"
 #include "pipeline/planner.h"
@@ -32,11 +34,10 @@ namespace pb {
 
 struct PromptRegionParams {
   int seed_search_px = 6;          // px: nearest pixel with depth to the prompt, at most this far
-  double max_depth_jump = 0.02;    // neighbours join when |dz| < this x z (m per m)
-  double max_colour_step = 12.0;   // ... and their CIELAB colours differ by less (Delta E 76)
-  double max_normal_step = 0.26;   // ... or their normals by less than this (rad, 15 deg)
+  double crop_radius = 0.15;       // m: the segmented window reaches this far from the seed
+  HoleFillParams hole_fill;        // depth holes of the window filled first (SOR)
+  GraphSegmentParams segmentation; // colour + depth graph segmentation of the window
   int normal_step_px = 2;          // px: normals from the depth this many pixels apart
-  double max_radius = 0.2;         // m from the seed point
   int min_points = 60;             // smaller regions give no fit
 };
 
@@ -66,7 +67,7 @@ struct RefineRegion {
   bool ok() const { return reason.empty() && match.ok(); }
 };
 
-// The region grown from `seed` (pixel u, v) and its post-processed points and normals.
+// The segment holding pixel (u, v) (the prompt) and its post-processed points and normals.
 RefineRegion GrowPromptRegion(const RgbdFrame& frame, int u, int v, const RefineParams& params);
 
 struct RefineDebug {
