@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/check.h"
+#include "pipeline/handle_overlay.h"
 #include "pipeline/image_io.h"
 #include "pipeline/pick_cycle.h"
 #include "pipeline/perception/gmm_handles_planner.h"
@@ -346,15 +347,31 @@ std::string Slug(const std::string& s) {
 }  // namespace
 
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options) {
-  PB_CHECK(!options.use_gmm.empty(), "eval-perception: no variant to run");
+  PB_CHECK(!options.use_gmm.empty() || !options.planners.empty(), "eval-perception: no variant to run");
+  // The variants: the given planners, else gmm_handles with the GMM stage on and/or off.
+  std::vector<EvalPlanner> variants = options.planners;
   std::shared_ptr<const GmmModelSet> models;
-  if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
-    if (!std::filesystem::exists(suite.gmm_model))
-      throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
-                       suite.file.string() + " first");
-    models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+  if (variants.empty()) {
+    if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
+      if (!std::filesystem::exists(suite.gmm_model))
+        throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
+                         suite.file.string() + " first");
+      models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+    }
+    for (bool use_gmm : options.use_gmm)
+      variants.push_back({use_gmm ? "gmm_handles" : "gmm_handles_nogmm", [&, use_gmm](const EvalFrame& f) {
+                            GmmHandlesConfig cfg;
+                            cfg.detector = options.detector;
+                            cfg.detector_options.instance_ids = f.instance_ids;
+                            cfg.detector_options.histogram_model = suite.histogram_model;
+                            cfg.use_gmm = use_gmm;
+                            cfg.gmm_model = suite.gmm_model;
+                            return std::unique_ptr<GraspPlanner>(
+                                std::make_unique<GmmHandlesPlanner>(cfg, use_gmm ? models : nullptr));
+                          }});
   }
-  std::vector<std::vector<PerceptionSample>> samples(options.use_gmm.size());
+  std::vector<std::vector<PerceptionSample>> samples(variants.size());
+  std::vector<std::string> names(variants.size());
   std::filesystem::create_directories(options.out_dir / "images");
   const GripperSpec gripper;
   int frames = 0, images = 0;
@@ -364,14 +381,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
     // Images: the first frames of each kind.
     const bool draw = f.kind == "single" ? images < options.images / 2
                                           : images < options.images;
-    for (std::size_t v = 0; v < options.use_gmm.size(); ++v) {
-      GmmHandlesConfig cfg;
-      cfg.detector = options.detector;
-      cfg.detector_options.instance_ids = f.instance_ids;
-      cfg.detector_options.histogram_model = suite.histogram_model;
-      cfg.use_gmm = options.use_gmm[v];
-      cfg.gmm_model = suite.gmm_model;
-      GmmHandlesPlanner planner(cfg, cfg.use_gmm ? models : nullptr);
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const std::unique_ptr<GraspPlanner> planner = variants[v].make(f);
+      names[v] = planner->name();
       for (std::size_t k = 0; k < f.targets.size(); ++k) {
         const EvalTarget& t = f.targets[k];
         PerceptionSample s;
@@ -382,7 +394,7 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         s.true_shape = t.shape;
         std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
         const double p0 = WallSeconds();
-        const PlanResult r = planner.Plan(f.frame, t.name, gripper, rng);
+        const PlanResult r = planner->Plan(f.frame, t.name, gripper, rng);
         s.total_seconds = WallSeconds() - p0;
         s.stage_seconds = r.stage_seconds;
         s.detected = r.target_detected;
@@ -398,13 +410,23 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         }
         samples[v].push_back(s);
         if (draw && (f.kind == "single" || k < 2)) {
-          const auto& d = planner.last_debug();
           cv::Mat panel;
-          cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
-                                           DrawHandles(f.frame, d)}, panel);
+          if (const auto* gmm = dynamic_cast<const GmmHandlesPlanner*>(planner.get())) {
+            const auto& d = gmm->last_debug();
+            cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
+                                             DrawHandles(f.frame, d)}, panel);
+          } else {
+            RgbdFrame canvas = f.frame;
+            canvas.rgb = f.frame.rgb.clone();
+            for (int i = std::min<int>(5, static_cast<int>(r.handles.size())) - 1; i >= 0; --i)
+              canvas.rgb = DrawHandle(canvas, r.handles[static_cast<std::size_t>(i)], gripper,
+                                      i == 0 ? planner->name() : "",
+                                      i == 0 ? cv::Scalar(0, 255, 255) : cv::Scalar(0, 150, 150));
+            panel = canvas.rgb;
+          }
           const auto file = options.out_dir / "images" /
                             (f.kind + "_" + std::to_string(f.index) + "_" + Slug(t.name) + "_" +
-                             planner.name() + ".png");
+                             Slug(planner->name()) + ".png");
           WriteRgbPng(file, panel);
         }
       }
@@ -415,14 +437,14 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                    f.kind.c_str(), f.pose.c_str(), f.targets.size(), WallSeconds() - t0);
   });
   std::vector<nlohmann::json> summaries;
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
-    summaries.push_back(SummarizePerception(samples[v], options.use_gmm[v] ? "gmm_handles" : "gmm_handles_nogmm"));
+  for (std::size_t v = 0; v < variants.size(); ++v)
+    summaries.push_back(SummarizePerception(samples[v], names[v].empty() ? variants[v].name : names[v]));
   nlohmann::json all = {{"suite", suite.name}, {"suite_file", suite.file.string()},
                         {"detector", options.detector}, {"noise", suite.noise},
                         {"frames", frames}, {"wall_s", WallSeconds() - t0},
                         {"variants", summaries}};
   nlohmann::json raw = nlohmann::json::array();
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
+  for (std::size_t v = 0; v < variants.size(); ++v)
     for (const auto& s : samples[v])
       raw.push_back({{"variant", summaries[v]["variant"]}, {"kind", s.kind}, {"pose", s.pose},
                      {"frame", s.frame}, {"object", s.object},

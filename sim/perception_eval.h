@@ -116,9 +116,18 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
 // pickbench eval-perception: runs planner gmm_handles on every target of every evaluation
 // frame, with the GMM stage on and off (variants "gmm_handles", "gmm_handles_nogmm"), and
 // writes perception.json, perception.md and images of the first frames into out_dir.
+// Another planner to evaluate on the same frames: built once per frame (the frame's instance
+// ids are what the truth_box detector needs), named by the planner it makes.
+struct EvalPlanner {
+  std::string name;
+  std::function<std::unique_ptr<GraspPlanner>(const EvalFrame&)> make;
+};
+
 struct EvalOptions {
   std::string detector = "truth_box";
   std::vector<bool> use_gmm = {true, false};
+  // When not empty, these planners run instead of the use_gmm variants.
+  std::vector<EvalPlanner> planners;
   std::filesystem::path out_dir;
   int images = 6;          // frames whose segments / GMM / handles images are written
   bool progress = false;

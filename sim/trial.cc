@@ -8,6 +8,7 @@
 #include "pipeline/random.h"
 #include "sim/cell_geometry.h"
 #include "pipeline/perception/gmm_handles_planner.h"
+#include "pipeline/perception/seed_planners.h"
 #include "sim/oracle_planner.h"
 
 namespace pb {
@@ -137,7 +138,7 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world,
 }
 
 std::vector<std::string> BuiltInPlannerNames() {
-  return {"gmm_handles", "gmm_handles_nogmm", "oracle"};
+  return {"gmm_handles", "gmm_handles_nogmm", "oracle", "quadric_handles", "antipodal_segments"};
 }
 
 std::filesystem::path PerceptionModelsDir() {
@@ -170,7 +171,7 @@ std::shared_ptr<const GmmModelSet> ShippedGmmModels() {
 
 bool IsBuiltInPlanner(const std::string& name) {
   const auto names = BuiltInPlannerNames();
-  return std::find(names.begin(), names.end(), name) != names.end();
+  return std::find(names.begin(), names.end(), name) != names.end() || IsSeedPlanner(name);
 }
 
 namespace {
@@ -179,6 +180,20 @@ InputError UnknownPlanner(const std::string& name) {
   std::string list;
   for (const auto& n : BuiltInPlannerNames()) list += (list.empty() ? "" : ", ") + n;
   return InputError("unknown planner '" + name + "' (available: " + list + ")");
+}
+
+}  // namespace
+
+namespace {
+
+// models/perception/antipodal_svm.yaml (pickbench train-antipodal), loaded once.
+std::shared_ptr<const SegmentClassifier> ShippedSegmentClassifier() {
+  static std::mutex mutex;
+  static std::shared_ptr<const SegmentClassifier> svm;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!svm)
+    svm = std::make_shared<const SegmentClassifier>(SegmentClassifier::Load(PerceptionModelsDir() / "antipodal_svm.yaml"));
+  return svm;
 }
 
 }  // namespace
@@ -196,6 +211,20 @@ std::unique_ptr<GraspPlanner> MakeBuiltInPlanner(const std::string& name, const 
     cfg.use_gmm = name == "gmm_handles";
     cfg.gmm_model = PerceptionModelsDir();
     return std::make_unique<GmmHandlesPlanner>(cfg, cfg.use_gmm ? ShippedGmmModels() : nullptr);
+  }
+  if (IsSeedPlanner(name)) {
+    // quadric_handles, antipodal_segments and NAME+refine, with the same degraded truth box.
+    SeedPlannerContext ctx;
+    ctx.detector = "truth_box";
+    const auto& objects = state.scene().objects();
+    for (std::size_t k = 0; k < objects.size(); ++k)
+      ctx.detector_options.instance_ids[objects[k].name] = static_cast<int>(k) + 1;
+    std::string base = name;
+    while (base.ends_with("+refine")) base.resize(base.size() - 7);
+    if (base == "gmm_handles") ctx.gmm_models = ShippedGmmModels();
+    ctx.gmm_model = PerceptionModelsDir();
+    if (base == "antipodal_segments") ctx.svm = ShippedSegmentClassifier();
+    return MakeSeedPlanner(name, ctx);
   }
   throw UnknownPlanner(name);
 }

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "sim/perception_eval.h"
+#include "tools/planner_commands.h"
 
 namespace pb {
 
@@ -24,6 +25,8 @@ struct EvalCommand {
   std::string gmm = "both";  // on | off | both
   std::filesystem::path model;
   int images = 6;
+  std::vector<std::string> planners;  // empty: gmm_handles with the GMM stage per --gmm
+  std::filesystem::path svm;          // antipodal_segments' SVM (default: the shipped one)
 };
 
 int RunTrain(const TrainCommand& c) {
@@ -49,6 +52,8 @@ int RunEval(const EvalCommand& c) {
   o.use_gmm = c.gmm == "on" ? std::vector<bool>{true}
               : c.gmm == "off" ? std::vector<bool>{false}
                                : std::vector<bool>{true, false};
+  if (!c.planners.empty())
+    o.planners = MakeEvalPlanners(c.planners, suite, c.detector, c.svm.empty() ? ShippedSvmModel() : c.svm);
   const auto summaries = EvaluatePerception(suite, o);
   std::ifstream md(c.out / "perception.md");
   std::printf("%s", std::string(std::istreambuf_iterator<char>(md), {}).c_str());
@@ -81,6 +86,10 @@ std::function<int()> AddPerceptionCommands(CLI::App& app) {
   e->add_option("--model", eval->model, "GMM model file (default: the suite's gmm_model)");
   e->add_option("--images", eval->images, "frames to draw segments, GMM mask and handles for")
       ->check(CLI::Range(0, 10000));
+  e->add_option("--planner", eval->planners,
+                "planner(s) to run instead of gmm_handles per --gmm: gmm_handles, gmm_handles_nogmm, "
+                "quadric_handles, antipodal_segments, each also as NAME+refine (repeatable)");
+  e->add_option("--svm", eval->svm, "antipodal_segments' SVM model (default: models/perception/antipodal_svm.yaml)");
 
   return [t, e, train, eval]() -> int {
     if (t->parsed()) return RunTrain(*train);

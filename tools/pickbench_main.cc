@@ -18,6 +18,7 @@
 #include "sim/depth_noise.h"
 #include "sim/renderer.h"
 #include "tools/perception_commands.h"
+#include "tools/planner_commands.h"
 #include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/sim_state.h"
@@ -284,8 +285,12 @@ int main(int argc, char** argv) {
   CLI::App* pick_cmd = app.add_subcommand("pick", "run pick trials: settle, capture, plan, execute, score");
   pick_cmd->add_option("scenario", pick.scenario, "scenario YAML file")->required();
   pick_cmd->add_option("--seed", pick.seed, "scene seed of the (first) trial (default: the scenario's)");
-  pick_cmd->add_option("--planner", pick.planner, "grasp planner: oracle | gmm_handles | gmm_handles_nogmm")
-      ->check(CLI::IsMember(pb::BuiltInPlannerNames()));
+  pick_cmd->add_option("--planner", pick.planner,
+                       "grasp planner: oracle | gmm_handles | gmm_handles_nogmm | quadric_handles | "
+                       "antipodal_segments, the perception ones also as NAME+refine")
+      ->check(CLI::Validator(
+          [](std::string& n) { return pb::IsBuiltInPlanner(n) ? std::string() : "unknown planner '" + n + "'"; },
+          "PLANNER"));
   pick_cmd->add_option("--noise", pick.noise, "depth noise profile: ideal | kinect_v1")
       ->check(CLI::IsMember({"ideal", "kinect_v1"}));
   pick_cmd->add_option("--trials", pick.trials, "number of trials, seeds seed .. seed + N - 1")->check(CLI::Range(1, 100000));
@@ -314,6 +319,7 @@ int main(int argc, char** argv) {
   std::vector<std::filesystem::path> merge_dirs;
   std::filesystem::path merge_out;
   const auto run_perception_command = pb::AddPerceptionCommands(app);
+  const auto run_planner_command = pb::AddPlannerCommands(app);
   CLI::App* merge_cmd = app.add_subcommand("merge", "combine the results folders of shards into one");
   merge_cmd->add_option("dirs", merge_dirs, "results folders of `pickbench run --shard`")->required()
       ->check(CLI::ExistingDirectory);
@@ -330,6 +336,7 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) return pb::RunRun(run);
     if (merge_cmd->parsed()) return pb::RunMerge(merge_dirs, merge_out);
     if (const int rc = run_perception_command(); rc >= 0) return rc;
+    if (const int rc = run_planner_command(); rc >= 0) return rc;
   } catch (const pb::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return pb::kExitBadInput;

@@ -62,9 +62,7 @@ PlanResult AntipodalSegmentsPlanner::Plan(const RgbdFrame& frame, const std::str
   const cv::Rect box = det.detection->box;
 
   // Sections III-IV: hole filling and graph segmentation of the crop.
-  const int margin = std::max(config_.crop_min_margin_px,
-                              static_cast<int>(std::lround(config_.crop_margin * std::max(box.width, box.height))));
-  const cv::Rect crop = GrowRect(box, margin, frame.depth.cols, frame.depth.rows);
+  const cv::Rect crop = AntipodalCrop(box, config_, frame.depth.cols, frame.depth.rows);
   debug_.segmentation = SegmentRgbdCrop(frame, crop, config_.hole_fill, config_.segmentation);
   clock.Mark("segments");
   if (!debug_.segmentation.ok()) {
@@ -118,6 +116,12 @@ PlanResult AntipodalSegmentsPlanner::Plan(const RgbdFrame& frame, const std::str
     out.handles.push_back(h);
   }
   return out;
+}
+
+cv::Rect AntipodalCrop(const cv::Rect& box, const AntipodalSegmentsConfig& c, int width, int height) {
+  const int margin = std::max(c.crop_min_margin_px,
+                              static_cast<int>(std::lround(c.crop_margin * std::max(box.width, box.height))));
+  return GrowRect(box, margin, width, height);
 }
 
 cv::Mat DrawAntipodalSegments(const RgbdFrame& frame, const AntipodalSegmentsDebug& debug,

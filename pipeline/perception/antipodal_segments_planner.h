@@ -69,6 +69,9 @@ class AntipodalSegmentsPlanner : public GraspPlanner {
   AntipodalSegmentsDebug debug_;
 };
 
+// The crop that is segmented for a detector box (the training command uses it too).
+cv::Rect AntipodalCrop(const cv::Rect& box, const AntipodalSegmentsConfig& config, int width, int height);
+
 // The frame's colour with the segments of the crop (graspable ones tinted green, others red,
 // the chosen one bright), the detector box and the best handles.
 cv::Mat DrawAntipodalSegments(const RgbdFrame& frame, const AntipodalSegmentsDebug& debug,
