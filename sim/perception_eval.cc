@@ -401,6 +401,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         s.detected_shape = r.detected_shape;
         s.primitive_ok = r.detected_shape == t.shape;
         s.handles = static_cast<int>(r.handles.size());
+        for (const auto& o : f.truth)
+          if (o.name == t.name && !r.handles.empty())
+            s.centroid_offset = (r.handles.front().position() - o.X_BO.translation()).norm();
         if (r.handles.empty()) {
           s.reason = r.reason;
         } else if (auto bad = CheckHandleAgainstTruth(r.handles.front(), t.name, f.truth, gripper)) {
@@ -450,7 +453,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                      {"frame", s.frame}, {"object", s.object},
                      {"true_shape", ToString(s.true_shape)}, {"detected_shape", ToString(s.detected_shape)},
                      {"detected", s.detected}, {"P", s.primitive_ok}, {"H", s.handle_ok},
-                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3}});
+                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3},
+                     {"centroid_offset_mm", std::isfinite(s.centroid_offset) ? nlohmann::json(s.centroid_offset * 1e3)
+                                                                              : nlohmann::json()}});
   all["samples"] = raw;
   std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
   std::ofstream md(options.out_dir / "perception.md");
@@ -530,6 +535,14 @@ nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
           {"H", n ? static_cast<double>(h) / n : 0.0}};
     }
   }
+  // Distance of the best handle from the target's centre, per kind.
+  for (const char* kind : {"single", "clutter"}) {
+    std::vector<double> d;
+    for (const auto& s : samples)
+      if (s.kind == kind && std::isfinite(s.centroid_offset)) d.push_back(s.centroid_offset * 1e3);
+    j["centroid_offset_mm"][kind] = {{"n", d.size()}, {"median", d.empty() ? 0.0 : Percentile(d, 50)},
+                                     {"p95", d.empty() ? 0.0 : Percentile(d, 95)}};
+  }
   // Latency per stage and in all.
   std::map<std::string, std::vector<double>> stage;
   std::vector<std::string> order;
@@ -587,6 +600,13 @@ std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries) {
         md << " | " << pct(t[sh]["P"].get<double>()) << " | " << pct(t[sh]["H"].get<double>());
       md << " | " << t["box"]["n"].get<int>() << "/" << t["cylinder"]["n"].get<int>() << "/"
          << t["sphere"]["n"].get<int>() << " |\n";
+    }
+    if (s.contains("centroid_offset_mm")) {
+      md << "\nBest handle's tool centre to the target's centre, mm (median / 95th percentile): single "
+         << s["centroid_offset_mm"]["single"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["single"]["p95"].get<double>() << ", clutter "
+         << s["centroid_offset_mm"]["clutter"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["clutter"]["p95"].get<double>() << "\n";
     }
     md << "\n### Latency per frame and target, ms\n\n| stage | median | 95th percentile |\n|---|---|---|\n";
     md << std::setprecision(2);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -90,6 +91,9 @@ struct PerceptionSample {
   bool handle_ok = false;     // H: the best handle is valid against the truth
   int handles = 0;
   std::string reason;         // no handle / invalid handle reason
+  // m, from the best handle's tool centre to the target's true centre (NaN without a handle):
+  // what the refine stage's rescoring is about (a grasp near the centroid has less torque).
+  double centroid_offset = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<std::string, double>> stage_seconds;
   double total_seconds = 0;
 };

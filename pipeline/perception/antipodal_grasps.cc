@@ -8,6 +8,7 @@
 
 #include "pipeline/check.h"
 #include "pipeline/perception/planner_support.h"
+#include "pipeline/perception/quadric_shells.h"
 
 namespace pb {
 
@@ -34,6 +35,7 @@ void ValidateParams(const AntipodalParams& p) {
   PB_CHECK(p.normal_window_px >= 1 && p.normal_radius > 0.0,
            "AntipodalParams normal window: " << p.normal_window_px << " px, " << p.normal_radius << " m");
   PB_CHECK(p.line_radius > 0.0, "AntipodalParams.line_radius = " << p.line_radius);
+  PB_CHECK(p.max_axis_circle_rms >= 0.0, "AntipodalParams.max_axis_circle_rms = " << p.max_axis_circle_rms);
   PB_CHECK(p.min_width >= 0.0 && p.width_margin >= 0.0,
            "AntipodalParams widths: min " << p.min_width << ", margin " << p.width_margin);
   PB_CHECK(p.approach_angles >= 1 && p.approach_angles <= 360,
@@ -73,8 +75,29 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
   out.R_BG.col(2) = up;
   const Eigen::Matrix3d R_GB = out.R_BG.transpose();
   for (const auto& p : pts_B) out.box_G.extend(R_GB * p);
-  // VI.B-C: the object completed by symmetry about the vertical through the box centre.
-  const Eigen::Vector3d c_G = out.box_G.center();
+  // VI.B-C: the object completed by symmetry about a vertical axis: a circle's centre where
+  // the horizontal projection of the points is one, else the box centre.
+  Eigen::Vector3d c_G = out.box_G.center();
+  {
+    std::vector<Eigen::Vector2d> xy;
+    const std::size_t step = std::max<std::size_t>(1, pts_B.size() / 600);
+    double mean_x = 0.0;
+    for (std::size_t i = 0; i < pts_B.size(); i += step) {
+      const Eigen::Vector3d q = R_GB * pts_B[i];
+      xy.emplace_back(q.x(), q.y());
+      mean_x += q.x();
+    }
+    mean_x /= static_cast<double>(xy.size());
+    const CircleFit circle = FitCircle(xy);
+    // The centre must lie behind the seen surface (farther along the view, +x of G).
+    if (circle.ok() && circle.rms <= P.max_axis_circle_rms && 2 * circle.radius <= g.max_opening &&
+        circle.centre.x() > mean_x) {
+      c_G.x() = circle.centre.x();
+      c_G.y() = circle.centre.y();
+      out.axis_from_circle = true;
+    }
+  }
+  out.axis_G = c_G.head<2>();
   const std::size_t stride = std::max<std::size_t>(1, 2 * pts_B.size() / static_cast<std::size_t>(P.max_segment_points));
   std::vector<Eigen::Vector3d> completed;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -83,6 +106,7 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
     const Eigen::Vector3d m(2 * c_G.x() - q.x(), 2 * c_G.y() - q.y(), q.z());
     completed.push_back(pts_B[i]);
     completed.push_back(out.R_BG * m);
+    out.box_G.extend(m);
     sum += q + m;
   }
   out.centroid_B = out.R_BG * (sum / static_cast<double>(completed.size()));

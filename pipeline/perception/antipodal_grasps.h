@@ -1,7 +1,8 @@
 // Antipodal two-contact grasps on one segment (Rao et al., section VI): the segment's points in
 // a gravity-aligned frame give a 3-D bounding box (VI.A); the object is completed by assuming
-// symmetry about its vertical axis (the visible points turned by 180 deg about the vertical
-// through the box centre, VI.B-C); random initial grasp points P get a normal n by PCA of the
+// symmetry about its vertical axis (the visible points turned by 180 deg about a vertical
+// axis, VI.B-C: through the centre of a circle fitted to the points' horizontal projection
+// where one fits - upright cylinders, spheres -, else through the bounding box centre); random initial grasp points P get a normal n by PCA of the
 // depth around them; the opposite contact P1 is where the line P - t n leaves the completed
 // object (or its bounding box); the remaining degree of freedom, the approach direction about
 // n, is discretised and the first direction whose fingers and hand are clear of every point
@@ -35,6 +36,9 @@ struct AntipodalParams {
   int normal_window_px = 4;     // half window of the PCA normal (px)
   double normal_radius = 0.012; // m: window points farther from P are ignored
   double line_radius = 0.005;   // m: completed points this close to the line P - t n count
+  // The symmetry axis from a circle through the horizontal projection when its RMS residual
+  // is below this and its radius below the gripper's opening (chosen).
+  double max_axis_circle_rms = 0.004;  // m
   double min_width = 0.008;     // m: thinner spans are no grasp
   double width_margin = 0.01;   // m per side: spans must be <= D - 2 width_margin
   int approach_angles = 12;     // the approach DOF about n, discretised over 360 deg
@@ -48,6 +52,8 @@ struct AntipodalResult {
   Eigen::Vector3d centroid_B = Eigen::Vector3d::Zero();  // of the completed object
   Eigen::AlignedBox3d box_G;         // 3-D bounding box in the gravity frame G
   Eigen::Matrix3d R_BG = Eigen::Matrix3d::Identity();  // gravity frame axes in B
+  Eigen::Vector2d axis_G = Eigen::Vector2d::Zero();   // the vertical symmetry axis (x, y in G)
+  bool axis_from_circle = false;     // from the circle fit (else the bounding box centre)
   int sampled = 0, no_normal = 0, no_opposite = 0, too_wide = 0, too_thin = 0, blocked = 0;
   std::string reason;  // why there are none (empty when there are)
   bool ok() const { return !handles.empty(); }

@@ -129,7 +129,24 @@ DepthSegmentation SegmentRgbdCrop(const RgbdFrame& frame, const cv::Rect& crop_i
     out.reason = os.str();
     return out;
   }
-  out.filled_depth = FillDepthHoles(frame.depth, out.crop, fill, &out.sor_iterations, &out.holes_filled);
+  if (fill.enabled) {
+    out.filled_depth = FillDepthHoles(frame.depth, out.crop, fill, &out.sor_iterations, &out.holes_filled);
+  } else {
+    out.filled_depth = frame.depth(out.crop).clone();
+    bool any = false;
+    for (int v = 0; v < out.filled_depth.rows; ++v) {
+      float* z = out.filled_depth.ptr<float>(v);
+      for (int u = 0; u < out.filled_depth.cols; ++u) {
+        if (ValidDepth(z[u])) {
+          any = true;
+        } else {
+          z[u] = 0.0f;
+          ++out.holes_filled;
+        }
+      }
+    }
+    if (!any) out.filled_depth.release();
+  }
   if (out.filled_depth.empty()) {
     out.reason = "no depth reading in the crop";
     return out;

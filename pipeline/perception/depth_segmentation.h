@@ -28,6 +28,10 @@
 namespace pb {
 
 struct HoleFillParams {
+  // Off: missing depth enters the segmentation as 0 m (a value of its own, so holes become
+  // their own segments) instead of being filled. The refine stage's prompt segmentation runs
+  // without filling (the shape-matching paper segments colour only and drops missing depth).
+  bool enabled = true;
   double omega = 1.9;          // SOR relaxation factor, in (0, 2); 1 is Gauss-Seidel (chosen)
   double tolerance = 1e-4;     // m: stop when no filled value changes by more than this
   int max_iterations = 2000;   // then stop anyway (reported)

@@ -53,10 +53,11 @@ struct ShellParams {
   int min_neighbourhood_points = 25;
   int max_fit_points = 250;          // Taubin fit on at most this many (evenly strided)
   int pixel_stride = 2;              // px between neighbourhood pixels
-  // Step 3: a cylinder, not a plane or a sphere: the major curvature must exceed this and be
-  // at least `min_curvature_ratio` times the minor one.
+  // Step 3: a curved surface, not a plane: the major curvature must exceed this (chosen);
+  // with min_curvature_ratio > 1 it must also be that many times the minor one (a sphere's
+  // are equal). 1 keeps the paper's rule, which takes any surface's minor direction.
   double min_major_curvature = 5.0;  // 1/m (radius 0.2 m)
-  double min_curvature_ratio = 1.5;
+  double min_curvature_ratio = 1.0;
   // Step 4: circle fit of the neighbourhood in the plane orthogonal to the axis.
   double max_circle_rms = 0.004;     // m (Kinect v1 noise at 0.6-0.9 m is 1.5-3 mm)
   double min_radius = 0.008;         // m

@@ -118,9 +118,8 @@ RefineRegion GrowPromptRegion(const RgbdFrame& frame, int u0, int v0, const Refi
   const CameraIntrinsics& k = frame.intrinsics;
   const float z_seed = frame.depth.at<float>(sv, su);
   // The window around the seed, segmented on colour and depth; the seed's segment.
-  const double z_near = std::max(static_cast<double>(z_seed) - R.crop_radius, 0.05);
-  const int hu = static_cast<int>(std::ceil(R.crop_radius * k.fx / z_near));
-  const int hv = static_cast<int>(std::ceil(R.crop_radius * k.fy / z_near));
+  const int hu = static_cast<int>(std::ceil(R.crop_radius * k.fx / z_seed));
+  const int hv = static_cast<int>(std::ceil(R.crop_radius * k.fy / z_seed));
   const cv::Rect win = cv::Rect(su - hu, sv - hv, 2 * hu + 1, 2 * hv + 1) & cv::Rect(0, 0, W, H);
   const DepthSegmentation seg = SegmentRgbdCrop(frame, win, R.hole_fill, R.segmentation);
   if (!seg.ok()) {

@@ -34,8 +34,9 @@ namespace pb {
 
 struct PromptRegionParams {
   int seed_search_px = 6;          // px: nearest pixel with depth to the prompt, at most this far
-  double crop_radius = 0.15;       // m: the segmented window reaches this far from the seed
-  HoleFillParams hole_fill;        // depth holes of the window filled first (SOR)
+  double crop_radius = 0.17;       // m: the segmented window reaches this far from the seed
+                                   // (a 16 cm object prompted at one end fits)
+  HoleFillParams hole_fill{.enabled = false};  // holes stay holes (their own segments)
   GraphSegmentParams segmentation; // colour + depth graph segmentation of the window
   int normal_step_px = 2;          // px: normals from the depth this many pixels apart
   int min_points = 60;             // smaller regions give no fit
