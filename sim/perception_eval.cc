@@ -17,7 +17,10 @@
 #include "pipeline/handle_overlay.h"
 #include "pipeline/image_io.h"
 #include "pipeline/pick_cycle.h"
+#include "pipeline/perception/antipodal_segments_planner.h"
 #include "pipeline/perception/gmm_handles_planner.h"
+#include "pipeline/perception/quadric_handles_planner.h"
+#include "pipeline/perception/refine_stage.h"
 #include "pipeline/perception/histogram_detector.h"
 #include "pipeline/perception/truth_box_detector.h"
 #include "pipeline/random.h"
@@ -403,7 +406,11 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         s.handles = static_cast<int>(r.handles.size());
         for (const auto& o : f.truth)
           if (o.name == t.name && !r.handles.empty())
-            s.centroid_offset = (r.handles.front().position() - o.X_BO.translation()).norm();
+          {
+            const GraspHandle& h = r.handles.front();
+            const Eigen::Vector3d d = o.X_BO.translation() - h.position();
+            s.centroid_offset = (d - d.dot(h.approach()) * h.approach()).norm();
+          }
         if (r.handles.empty()) {
           s.reason = r.reason;
         } else if (auto bad = CheckHandleAgainstTruth(r.handles.front(), t.name, f.truth, gripper)) {
@@ -418,9 +425,21 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
             const auto& d = gmm->last_debug();
             cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
                                              DrawHandles(f.frame, d)}, panel);
+          } else if (const auto* quad = dynamic_cast<const QuadricHandlesPlanner*>(planner.get())) {
+            panel = DrawQuadricHandles(f.frame, quad->last_debug(), r.handles);
+          } else if (const auto* anti = dynamic_cast<const AntipodalSegmentsPlanner*>(planner.get())) {
+            panel = DrawAntipodalSegments(f.frame, anti->last_debug(), r.handles);
           } else {
             RgbdFrame canvas = f.frame;
             canvas.rgb = f.frame.rgb.clone();
+            // The refine stage's prompt segments, tinted.
+            if (const auto* ref = dynamic_cast<const RefinePlanner*>(planner.get()))
+              for (const auto& region : ref->last_debug().regions)
+                for (int idx : region.pixels) {
+                  cv::Vec3b& px = canvas.rgb.at<cv::Vec3b>(idx / canvas.rgb.cols, idx % canvas.rgb.cols);
+                  px = cv::Vec3b(static_cast<uchar>(0.5 * px[0] + 100), static_cast<uchar>(0.5 * px[1]),
+                                 static_cast<uchar>(0.5 * px[2] + 100));
+                }
             for (int i = std::min<int>(5, static_cast<int>(r.handles.size())) - 1; i >= 0; --i)
               canvas.rgb = DrawHandle(canvas, r.handles[static_cast<std::size_t>(i)], gripper,
                                       i == 0 ? planner->name() : "",
@@ -535,7 +554,7 @@ nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
           {"H", n ? static_cast<double>(h) / n : 0.0}};
     }
   }
-  // Distance of the best handle from the target's centre, per kind.
+  // Distance of the target's centre from the best handle's approach axis, per kind.
   for (const char* kind : {"single", "clutter"}) {
     std::vector<double> d;
     for (const auto& s : samples)
@@ -602,7 +621,7 @@ std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries) {
          << t["sphere"]["n"].get<int>() << " |\n";
     }
     if (s.contains("centroid_offset_mm")) {
-      md << "\nBest handle's tool centre to the target's centre, mm (median / 95th percentile): single "
+      md << "\nTarget's centre from the best handle's approach axis, mm (median / 95th percentile): single "
          << s["centroid_offset_mm"]["single"]["median"].get<double>() << " / "
          << s["centroid_offset_mm"]["single"]["p95"].get<double>() << ", clutter "
          << s["centroid_offset_mm"]["clutter"]["median"].get<double>() << " / "

@@ -91,8 +91,9 @@ struct PerceptionSample {
   bool handle_ok = false;     // H: the best handle is valid against the truth
   int handles = 0;
   std::string reason;         // no handle / invalid handle reason
-  // m, from the best handle's tool centre to the target's true centre (NaN without a handle):
-  // what the refine stage's rescoring is about (a grasp near the centroid has less torque).
+  // m, distance of the target's true centre from the best handle's approach axis (the line
+  // through the tool centre along z; NaN without a handle): how far off the centre the pads
+  // hold the object, what the refine stage's rescoring is about (gravity's lever arm).
   double centroid_offset = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<std::string, double>> stage_seconds;
   double total_seconds = 0;

@@ -267,22 +267,33 @@ std::vector<GraspHandle> RefineHandles(const RgbdFrame& frame, const std::vector
       const double width = span <= max_span ? std::max(h.width, span) : h.width;
       const double opening = std::min(g.max_opening, width + 2 * P.clearance.opening_margin);
       const SceneCloud local = LocalScene(scene, c_B, size + P.clearance.scene_radius);
+      if (h.shape == PrimitiveShape::kUnknown) h.shape = prim.shape;
+      // The planner's own pose stays a candidate (scored by its own distance): a re-centred
+      // pose may be one the arm cannot reach, and the pick cycle then falls back to it.
+      const double dist0 = (h.position() - c_B).norm() / size;
       for (double f : {1.0, 0.5, 0.25}) {
+        if ((f * move).norm() < 1e-4) break;
         Eigen::Isometry3d X = h.X_BT;
         X.translation() += f * move;
         if (!HandleIsClear(X, opening, local, g, P.clearance)) continue;
-        h.X_BT = X;
-        h.width = width;
+        GraspHandle moved = h;
+        moved.X_BT = X;
+        moved.width = width;
         debug->moved[static_cast<std::size_t>(i)] = (f * move).norm();
+        dist = (moved.position() - c_B).norm() / size;
+        moved.score = P.alpha * q - (1.0 - P.alpha) * dist;
+        outs.push_back({moved, moved.score});
         break;
       }
-      dist = (h.position() - c_B).norm() / size;
-      if (h.shape == PrimitiveShape::kUnknown) h.shape = prim.shape;
+      h.score = P.alpha * q - (1.0 - P.alpha) * dist0;
+      outs.push_back({h, h.score});
+      if (debug->moved[static_cast<std::size_t>(i)] == 0.0) dist = dist0;
+      debug->dist[static_cast<std::size_t>(i)] = dist;
+      continue;
     }
     debug->dist[static_cast<std::size_t>(i)] = dist;
-    const double score = P.alpha * q - (1.0 - P.alpha) * dist;
-    h.score = score;
-    outs.push_back({h, score});
+    h.score = P.alpha * q - (1.0 - P.alpha) * dist;
+    outs.push_back({h, h.score});
   }
   std::stable_sort(outs.begin(), outs.end(), [](const Out& a, const Out& b) { return a.score > b.score; });
   std::vector<GraspHandle> result;

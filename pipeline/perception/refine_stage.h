@@ -10,9 +10,11 @@
 //                  camera's axis removed;
 //   step 3 (IV.D): box / cylinder / sphere fits with a Huber loss (Ceres), model selection
 //                  (primitive_fitting.h);
-//   step 5 (IV.F): handles re-centred towards the primitive's centroid (within the tool's
-//                  x-y plane, where the pads can slide, as far as the fingers stay clear) and
-//                  rescored score = a Q - (1 - a) dist (eq. 9, a = 0.5), re-ranked.
+//   step 5 (IV.F): every handle rescored score = a Q - (1 - a) dist (eq. 9, a = 0.5) and
+//                  re-ranked; where its pads can slide towards the primitive's centroid (in
+//                  the tool's x-y plane, fingers still clear of the scene) the re-centred pose
+//                  is added as a candidate before it (scored by its own, smaller dist), and
+//                  the planner's pose stays as a fallback for the pick cycle's reach checks.
 // Step 4 (part segmentation of non-primitives with Semantic SAM) is not reproduced: a
 // non-primitive region keeps its handles, scored with `no_centroid_distance`.
 //
@@ -75,11 +77,13 @@ struct RefineDebug {
   PlanResult inner;                // what the inner planner returned
   std::vector<RefineRegion> regions;
   std::vector<int> region_of;      // per inner handle: index into regions, -1 none
-  std::vector<double> q, dist, moved;  // per inner handle: normalised Q and dist, move (m)
+  // Per inner handle: normalised Q, normalised dist (of the re-centred pose when there is
+  // one), and how far it was re-centred (m, 0: not).
+  std::vector<double> q, dist, moved;
 };
 
 // Rescoring and re-centring of `handles` (robot base frame B) against the fitted regions;
-// exposed for tests. Returns the re-ranked handles.
+// exposed for tests. Returns the re-ranked handles (the inner ones and the re-centred ones).
 std::vector<GraspHandle> RefineHandles(const RgbdFrame& frame, const std::vector<GraspHandle>& handles,
                                        const GripperSpec& gripper, const RefineParams& params,
                                        RefineDebug* debug);

@@ -196,7 +196,8 @@ TEST(RefineStage, MovesTheHandleTowardsTheFittedCentroidAndReranks) {
   EXPECT_EQ(planner.name(), "fixed+refine");
   std::mt19937_64 rng(1);
   const PlanResult res = planner.Plan(f, "box", GripperSpec{}, rng);
-  ASSERT_EQ(res.handles.size(), 2u) << res.reason;
+  // Both re-centred poses, then the planner's own two as fallbacks.
+  ASSERT_EQ(res.handles.size(), 4u) << res.reason;
   const RefineDebug& d = planner.last_debug();
   ASSERT_FALSE(d.regions.empty());
   ASSERT_TRUE(d.regions[0].ok()) << d.regions[0].reason;
@@ -204,12 +205,17 @@ TEST(RefineStage, MovesTheHandleTowardsTheFittedCentroidAndReranks) {
   EXPECT_LT((centroid_B - c).head<2>().norm(), 0.01);
   // Both handles moved towards the centroid; the end one by most of its 7 cm.
   EXPECT_GT(d.moved[0], 0.05);
-  for (const GraspHandle& h : res.handles) {
-    EXPECT_LT((h.position() - centroid_B).head<2>().norm(), 0.02);
+  int near = 0;
+  for (std::size_t i = 0; i < res.handles.size(); ++i) {
+    const GraspHandle& h = res.handles[i];
+    near += (h.position() - centroid_B).head<2>().norm() < 0.005;
+    EXPECT_GE(i > 0 ? res.handles[i - 1].score : h.score, h.score);
     EXPECT_EQ(h.planner, "fixed+refine");
     // Only x-y of the tool moved: the height along the approach stays.
     EXPECT_NEAR(h.position().z(), c.z() + 0.01, 1e-9);
   }
+  EXPECT_EQ(near, 2);  // the two re-centred poses; the originals stay 1 and 7 cm off
+  EXPECT_LT((res.handles.front().position() - centroid_B).head<2>().norm(), 0.005);
   // Eq. 9 with a = 0.5: Q (normalised 1 and 0), dist normalised by the box size.
   EXPECT_DOUBLE_EQ(d.q[0], 1.0);
   EXPECT_DOUBLE_EQ(d.q[1], 0.0);
