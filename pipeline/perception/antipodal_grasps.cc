@@ -8,7 +8,6 @@
 
 #include "pipeline/check.h"
 #include "pipeline/perception/planner_support.h"
-#include "pipeline/perception/quadric_shells.h"
 
 namespace pb {
 
@@ -35,7 +34,6 @@ void ValidateParams(const AntipodalParams& p) {
   PB_CHECK(p.normal_window_px >= 1 && p.normal_radius > 0.0,
            "AntipodalParams normal window: " << p.normal_window_px << " px, " << p.normal_radius << " m");
   PB_CHECK(p.line_radius > 0.0, "AntipodalParams.line_radius = " << p.line_radius);
-  PB_CHECK(p.max_axis_circle_rms >= 0.0, "AntipodalParams.max_axis_circle_rms = " << p.max_axis_circle_rms);
   PB_CHECK(p.min_width >= 0.0 && p.width_margin >= 0.0,
            "AntipodalParams widths: min " << p.min_width << ", margin " << p.width_margin);
   PB_CHECK(p.approach_angles >= 1 && p.approach_angles <= 360,
@@ -75,26 +73,45 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
   out.R_BG.col(2) = up;
   const Eigen::Matrix3d R_GB = out.R_BG.transpose();
   for (const auto& p : pts_B) out.box_G.extend(R_GB * p);
-  // VI.B-C: the object completed by symmetry about a vertical axis: a circle's centre where
-  // the horizontal projection of the points is one, else the box centre.
+  // VI.B-C: the object completed by symmetry about a vertical axis. A surface of revolution
+  // about a vertical axis has every normal line meet that axis: the axis is the vertical line
+  // nearest the horizontal projections of the normal lines (least squares, each weighted by
+  // its normal's horizontal part; a weak pull to the box centre settles what one flat face
+  // leaves open: two faces of a box give its centre).
   Eigen::Vector3d c_G = out.box_G.center();
   {
-    std::vector<Eigen::Vector2d> xy;
-    const std::size_t step = std::max<std::size_t>(1, pts_B.size() / 600);
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d b = Eigen::Vector2d::Zero();
     double mean_x = 0.0;
+    int used = 0;
+    const std::size_t step = std::max<std::size_t>(1, pts_B.size() / 800);
     for (std::size_t i = 0; i < pts_B.size(); i += step) {
+      const Eigen::Vector3d n_C = PixelNormal(frame, pix[i] % W, pix[i] / W, 2);
+      if (!n_C.allFinite()) continue;
+      const Eigen::Vector3d n_G = R_GB * (frame.X_BC.linear() * n_C);
       const Eigen::Vector3d q = R_GB * pts_B[i];
-      xy.emplace_back(q.x(), q.y());
+      const Eigen::Vector2d nh = n_G.head<2>();
+      const double w = nh.squaredNorm();
+      if (w < 1e-6) continue;
+      const Eigen::Vector2d u = nh / std::sqrt(w);
+      const Eigen::Matrix2d Pm = Eigen::Matrix2d::Identity() - u * u.transpose();
+      A += w * Pm;
+      b += w * Pm * q.head<2>();
       mean_x += q.x();
+      ++used;
     }
-    mean_x /= static_cast<double>(xy.size());
-    const CircleFit circle = FitCircle(xy);
-    // The centre must lie behind the seen surface (farther along the view, +x of G).
-    if (circle.ok() && circle.rms <= P.max_axis_circle_rms && 2 * circle.radius <= g.max_opening &&
-        circle.centre.x() > mean_x) {
-      c_G.x() = circle.centre.x();
-      c_G.y() = circle.centre.y();
-      out.axis_from_circle = true;
+    if (used >= 10) {
+      mean_x /= used;
+      const double lambda = 1e-3 * std::max(A.trace(), 1e-9);
+      const Eigen::Vector2d c = (A + lambda * Eigen::Matrix2d::Identity()).ldlt().solve(b + lambda * c_G.head<2>());
+      // The axis lies behind the seen surface (farther along the view, +x of G) and within
+      // the gripper's reach of the box.
+      if (c.allFinite() && c.x() > mean_x - 1e-3 &&
+          (c - c_G.head<2>()).norm() <= g.max_opening) {
+        c_G.x() = c.x();
+        c_G.y() = c.y();
+        out.axis_from_normals = true;
+      }
     }
   }
   out.axis_G = c_G.head<2>();

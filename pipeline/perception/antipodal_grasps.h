@@ -1,8 +1,8 @@
 // Antipodal two-contact grasps on one segment (Rao et al., section VI): the segment's points in
 // a gravity-aligned frame give a 3-D bounding box (VI.A); the object is completed by assuming
 // symmetry about its vertical axis (the visible points turned by 180 deg about a vertical
-// axis, VI.B-C: through the centre of a circle fitted to the points' horizontal projection
-// where one fits - upright cylinders, spheres -, else through the bounding box centre); random initial grasp points P get a normal n by PCA of the
+// axis, VI.B-C: the vertical line that the points' normal lines pass nearest, as they all
+// meet the axis of a surface of revolution; else through the bounding box centre); random initial grasp points P get a normal n by PCA of the
 // depth around them; the opposite contact P1 is where the line P - t n leaves the completed
 // object (or its bounding box); the remaining degree of freedom, the approach direction about
 // n, is discretised and the first direction whose fingers and hand are clear of every point
@@ -36,9 +36,6 @@ struct AntipodalParams {
   int normal_window_px = 4;     // half window of the PCA normal (px)
   double normal_radius = 0.012; // m: window points farther from P are ignored
   double line_radius = 0.005;   // m: completed points this close to the line P - t n count
-  // The symmetry axis from a circle through the horizontal projection when its RMS residual
-  // is below this and its radius below the gripper's opening (chosen).
-  double max_axis_circle_rms = 0.004;  // m
   double min_width = 0.008;     // m: thinner spans are no grasp
   double width_margin = 0.01;   // m per side: spans must be <= D - 2 width_margin
   int approach_angles = 12;     // the approach DOF about n, discretised over 360 deg
@@ -53,7 +50,7 @@ struct AntipodalResult {
   Eigen::AlignedBox3d box_G;         // 3-D bounding box in the gravity frame G
   Eigen::Matrix3d R_BG = Eigen::Matrix3d::Identity();  // gravity frame axes in B
   Eigen::Vector2d axis_G = Eigen::Vector2d::Zero();   // the vertical symmetry axis (x, y in G)
-  bool axis_from_circle = false;     // from the circle fit (else the bounding box centre)
+  bool axis_from_normals = false;    // from the normal lines (else the bounding box centre)
   int sampled = 0, no_normal = 0, no_opposite = 0, too_wide = 0, too_thin = 0, blocked = 0;
   std::string reason;  // why there are none (empty when there are)
   bool ok() const { return !handles.empty(); }

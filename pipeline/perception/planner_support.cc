@@ -1,5 +1,6 @@
 #include "pipeline/perception/planner_support.h"
 
+#include <limits>
 #include <sstream>
 
 #include "pipeline/check.h"
@@ -53,6 +54,36 @@ SceneCloud LocalScene(const SceneCloud& scene, const Eigen::Vector3d& centre_B, 
   for (const auto& p : scene.points_B)
     if ((p - c).squaredNorm() <= r2) out.points_B.push_back(p);
   return out;
+}
+
+Eigen::Vector3d PixelNormal(const RgbdFrame& frame, int u, int v, int step) {
+  const CameraIntrinsics& k = frame.intrinsics;
+  auto point = [&](int uu, int vv, Eigen::Vector3d* p) {
+    if (uu < 0 || vv < 0 || uu >= frame.depth.cols || vv >= frame.depth.rows) return false;
+    const float z = frame.depth.at<float>(vv, uu);
+    if (!ValidDepth(z)) return false;
+    *p = k.Backproject(uu, vv, z);
+    return true;
+  };
+  Eigen::Vector3d c, a, b, d, e;
+  if (!point(u, v, &c)) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  // Central differences where both sides exist, else one-sided.
+  Eigen::Vector3d du, dv;
+  const bool ra = point(u + step, v, &a), la = point(u - step, v, &b);
+  if (ra && la) du = a - b;
+  else if (ra) du = a - c;
+  else if (la) du = c - b;
+  else return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const bool dn = point(u, v + step, &d), up = point(u, v - step, &e);
+  if (dn && up) dv = d - e;
+  else if (dn) dv = d - c;
+  else if (up) dv = c - e;
+  else return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d n = du.cross(dv);
+  if (!(n.norm() > 1e-12)) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  n.normalize();
+  if (n.dot(c) > 0) n = -n;
+  return n;
 }
 
 cv::Rect GrowRect(const cv::Rect& rect, int margin, int width, int height) {

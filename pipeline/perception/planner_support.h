@@ -42,6 +42,10 @@ struct RectPoints {
 };
 RectPoints PointsInRect(const RgbdFrame& frame, const cv::Rect& rect, int stride = 1);
 
+// Unit surface normal at pixel (u, v) in the camera frame C, pointing towards the camera,
+// from the points +-step px away along u and v (one-sided at holes); NaN when unknown.
+Eigen::Vector3d PixelNormal(const RgbdFrame& frame, int u, int v, int step = 2);
+
 // True when z is a usable depth reading (finite and > 0).
 inline bool ValidDepth(float z) { return z > 0.0f && z < 1e6f; }
 

@@ -16,38 +16,6 @@ namespace pb {
 
 namespace {
 
-const double kNan = std::numeric_limits<double>::quiet_NaN();
-
-// Unit normal (towards the camera, C) from the depth at +-step px; NaN when unknown.
-Eigen::Vector3d PixelNormal(const RgbdFrame& frame, int u, int v, int step) {
-  const CameraIntrinsics& k = frame.intrinsics;
-  auto point = [&](int uu, int vv, Eigen::Vector3d* p) {
-    if (uu < 0 || vv < 0 || uu >= frame.depth.cols || vv >= frame.depth.rows) return false;
-    const float z = frame.depth.at<float>(vv, uu);
-    if (!ValidDepth(z)) return false;
-    *p = k.Backproject(uu, vv, z);
-    return true;
-  };
-  Eigen::Vector3d c, a, b, d, e;
-  if (!point(u, v, &c)) return Eigen::Vector3d::Constant(kNan);
-  // Central differences where both sides exist, else one-sided.
-  Eigen::Vector3d du, dv;
-  const bool ra = point(u + step, v, &a), la = point(u - step, v, &b);
-  if (ra && la) du = a - b;
-  else if (ra) du = a - c;
-  else if (la) du = c - b;
-  else return Eigen::Vector3d::Constant(kNan);
-  const bool dn = point(u, v + step, &d), up = point(u, v - step, &e);
-  if (dn && up) dv = d - e;
-  else if (dn) dv = d - c;
-  else if (up) dv = c - e;
-  else return Eigen::Vector3d::Constant(kNan);
-  Eigen::Vector3d n = du.cross(dv);
-  if (!(n.norm() > 1e-12)) return Eigen::Vector3d::Constant(kNan);
-  n.normalize();
-  if (n.dot(c) > 0) n = -n;
-  return n;
-}
 
 struct CellKey {
   long x, y, z;
@@ -259,10 +227,13 @@ std::vector<GraspHandle> RefineHandles(const RgbdFrame& frame, const std::vector
       const FittedPrimitive& prim = debug->regions[static_cast<std::size_t>(ri)].match.best;
       const Eigen::Vector3d c_B = frame.X_BC * prim.centroid;
       const double size = std::max(prim.Size(), 0.01);
-      // Step 5: slide the pads towards the centroid in the tool's x-y plane.
+      // Step 5: slide the pads along the tool's x axis (across the pads: along the object)
+      // towards the centroid. Along the closing axis y the pads centre themselves on the
+      // span the planner measured (and a one-sided view leaves the fitted centroid's depth
+      // uncertain); along the approach the planner's insertion depth stays.
       const Eigen::Vector3d x = h.X_BT.linear().col(0), y = h.X_BT.linear().col(1);
       const Eigen::Vector3d delta = c_B - h.position();
-      const Eigen::Vector3d move = delta.dot(x) * x + delta.dot(y) * y;
+      const Eigen::Vector3d move = delta.dot(x) * x;
       const double span = prim.SpanAlong(X_CB.linear() * y);
       const double width = span <= max_span ? std::max(h.width, span) : h.width;
       const double opening = std::min(g.max_opening, width + 2 * P.clearance.opening_margin);

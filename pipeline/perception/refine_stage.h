@@ -11,10 +11,10 @@
 //   step 3 (IV.D): box / cylinder / sphere fits with a Huber loss (Ceres), model selection
 //                  (primitive_fitting.h);
 //   step 5 (IV.F): every handle rescored score = a Q - (1 - a) dist (eq. 9, a = 0.5) and
-//                  re-ranked; where its pads can slide towards the primitive's centroid (in
-//                  the tool's x-y plane, fingers still clear of the scene) the re-centred pose
-//                  is added as a candidate before it (scored by its own, smaller dist), and
-//                  the planner's pose stays as a fallback for the pick cycle's reach checks.
+//                  re-ranked; where its pads can slide towards the primitive's centroid (along
+//                  the tool's x axis, across the pads, fingers still clear of the scene) the
+//                  re-centred pose is added as a candidate (scored by its own, smaller dist),
+//                  and the planner's pose stays as a fallback for the pick cycle's reach checks.
 // Step 4 (part segmentation of non-primitives with Semantic SAM) is not reproduced: a
 // non-primitive region keeps its handles, scored with `no_centroid_distance`.
 //

@@ -192,9 +192,10 @@ TEST(AntipodalGrasps, GraspsAcrossAnUprightCylinderRankedByCentroid) {
   const AntipodalResult a = AntipodalGrasps(f, pixels, MakeSceneCloud(f), GripperSpec{}, AntipodalParams{}, rng);
   ASSERT_TRUE(a.ok()) << a.reason;
   EXPECT_LE(static_cast<int>(a.handles.size()), AntipodalParams{}.wanted);
-  // The completed object's centroid lies near the axis (the symmetry assumption places the
-  // back half behind the visible one), at mid height.
-  EXPECT_LT((a.centroid_B - c).head<2>().norm(), r);
+  // The vertical symmetry axis through the normal lines is the cylinder's axis, so the
+  // completed object's centroid lies on it, at mid height.
+  EXPECT_TRUE(a.axis_from_normals);
+  EXPECT_LT((a.centroid_B - c).head<2>().norm(), 0.006);
   EXPECT_NEAR(a.centroid_B.z(), c.z(), 0.02);
   for (std::size_t i = 0; i < a.handles.size(); ++i) {
     const GraspHandle& h = a.handles[i];
@@ -214,6 +215,27 @@ TEST(AntipodalGrasps, GraspsAcrossAnUprightCylinderRankedByCentroid) {
   for (const GraspHandle& h : a.handles)
     across |= std::abs(h.closing().z()) < 0.3 && h.width > 1.5 * r && h.width < 2 * r + 0.012;
   EXPECT_TRUE(across);
+}
+
+std::vector<int> InstancePixels(const RgbdFrame& f, int id) {
+  std::vector<int> pixels;
+  for (int i = 0; i < f.depth.rows * f.depth.cols; ++i)
+    if (f.instance_mask.at<std::uint16_t>(i / f.depth.cols, i % f.depth.cols) == id) pixels.push_back(i);
+  return pixels;
+}
+
+TEST(AntipodalGrasps, SymmetryAxisOfASphereAndABoxSeenAtACorner) {
+  for (const SynthShape& s : {SynthSphere({0.01, -0.02, 0.04}, 0.04),
+                              SynthBox({0.01, -0.02, 0.04}, {0.06, 0.08, 0.08}, 0.7)}) {
+    const RgbdFrame f = RenderBin({s}, s.X_BS.translation(), 47);
+    std::mt19937_64 rng(4);
+    const AntipodalResult a =
+        AntipodalGrasps(f, InstancePixels(f, 1), MakeSceneCloud(f), GripperSpec{}, AntipodalParams{}, rng);
+    EXPECT_TRUE(a.axis_from_normals);
+    const Eigen::Vector2d truth = (a.R_BG.transpose() * s.X_BS.translation()).head<2>();
+    EXPECT_LT((a.axis_G - truth).norm(), 0.008) << (s.kind == SynthShape::kBox ? "box" : "sphere");
+    ASSERT_TRUE(a.ok()) << a.reason;
+  }
 }
 
 // Trains a classifier on segments of ray-cast frames (truth labels), like train-antipodal.

@@ -208,14 +208,15 @@ TEST(RefineStage, MovesTheHandleTowardsTheFittedCentroidAndReranks) {
   int near = 0;
   for (std::size_t i = 0; i < res.handles.size(); ++i) {
     const GraspHandle& h = res.handles[i];
-    near += (h.position() - centroid_B).head<2>().norm() < 0.005;
+    near += std::abs((h.position() - centroid_B).dot(h.X_BT.linear().col(0))) < 0.001;
     EXPECT_GE(i > 0 ? res.handles[i - 1].score : h.score, h.score);
     EXPECT_EQ(h.planner, "fixed+refine");
-    // Only x-y of the tool moved: the height along the approach stays.
+    // Only along the tool's x (here the box's long axis, y of B): height and closing stay.
     EXPECT_NEAR(h.position().z(), c.z() + 0.01, 1e-9);
+    EXPECT_NEAR(h.position().x(), c.x(), 1e-9);
   }
-  EXPECT_EQ(near, 2);  // the two re-centred poses; the originals stay 1 and 7 cm off
-  EXPECT_LT((res.handles.front().position() - centroid_B).head<2>().norm(), 0.005);
+  EXPECT_EQ(near, 2);  // the two re-centred poses; the originals stay 1 and 7 cm off along x
+  EXPECT_LT(std::abs(res.handles.front().position().y() - centroid_B.y()), 0.001);
   // Eq. 9 with a = 0.5: Q (normalised 1 and 0), dist normalised by the box size.
   EXPECT_DOUBLE_EQ(d.q[0], 1.0);
   EXPECT_DOUBLE_EQ(d.q[1], 0.0);
