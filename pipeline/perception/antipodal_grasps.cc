@@ -34,6 +34,8 @@ void ValidateParams(const AntipodalParams& p) {
   PB_CHECK(p.normal_window_px >= 1 && p.normal_radius > 0.0,
            "AntipodalParams normal window: " << p.normal_window_px << " px, " << p.normal_radius << " m");
   PB_CHECK(p.line_radius > 0.0, "AntipodalParams.line_radius = " << p.line_radius);
+  PB_CHECK(p.min_axis_crossing >= 0.0 && p.min_axis_crossing <= 0.5,
+           "AntipodalParams.min_axis_crossing = " << p.min_axis_crossing);
   PB_CHECK(p.min_width >= 0.0 && p.width_margin >= 0.0,
            "AntipodalParams widths: min " << p.min_width << ", margin " << p.width_margin);
   PB_CHECK(p.approach_angles >= 1 && p.approach_angles <= 360,
@@ -76,8 +78,8 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
   // VI.B-C: the object completed by symmetry about a vertical axis. A surface of revolution
   // about a vertical axis has every normal line meet that axis: the axis is the vertical line
   // nearest the horizontal projections of the normal lines (least squares, each weighted by
-  // its normal's horizontal part; a weak pull to the box centre settles what one flat face
-  // leaves open: two faces of a box give its centre).
+  // its normal's horizontal part; two faces of a box give its centre). Where the lines do
+  // not cross (one flat face), the box centre as in the paper.
   Eigen::Vector3d c_G = out.box_G.center();
   {
     Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
@@ -86,7 +88,7 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
     int used = 0;
     const std::size_t step = std::max<std::size_t>(1, pts_B.size() / 800);
     for (std::size_t i = 0; i < pts_B.size(); i += step) {
-      const Eigen::Vector3d n_C = PixelNormal(frame, pix[i] % W, pix[i] / W, 2);
+      const Eigen::Vector3d n_C = PixelNormal(frame, pix[i] % W, pix[i] / W, 3);
       if (!n_C.allFinite()) continue;
       const Eigen::Vector3d n_G = R_GB * (frame.X_BC.linear() * n_C);
       const Eigen::Vector3d q = R_GB * pts_B[i];
@@ -100,7 +102,10 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
       mean_x += q.x();
       ++used;
     }
-    if (used >= 10) {
+    // The normal lines must cross (a curved surface, or two faces at an angle): with one
+    // flat face they are parallel up to noise and fix only the coordinate along the face.
+    const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(A).eigenvalues();
+    if (used >= 10 && ev(0) >= P.min_axis_crossing * ev.sum()) {
       mean_x /= used;
       const double lambda = 1e-3 * std::max(A.trace(), 1e-9);
       const Eigen::Vector2d c = (A + lambda * Eigen::Matrix2d::Identity()).ldlt().solve(b + lambda * c_G.head<2>());

@@ -36,6 +36,10 @@ struct AntipodalParams {
   int normal_window_px = 4;     // half window of the PCA normal (px)
   double normal_radius = 0.012; // m: window points farther from P are ignored
   double line_radius = 0.005;   // m: completed points this close to the line P - t n count
+  // The symmetry axis from the normal lines only where they cross: the smaller eigenvalue of
+  // their normal equations at least this fraction of the sum (measured on ray-cast frames with
+  // Kinect-like noise: cylinder, sphere, box seen at a corner 0.36-0.40; one flat face 0.14).
+  double min_axis_crossing = 0.2;
   double min_width = 0.008;     // m: thinner spans are no grasp
   double width_margin = 0.01;   // m per side: spans must be <= D - 2 width_margin
   int approach_angles = 12;     // the approach DOF about n, discretised over 360 deg

@@ -238,6 +238,18 @@ TEST(AntipodalGrasps, SymmetryAxisOfASphereAndABoxSeenAtACorner) {
   }
 }
 
+TEST(AntipodalGrasps, OneFlatFaceKeepsTheBoundingBoxCentre) {
+  // A box square to the camera: its front face's normal lines are parallel (up to noise),
+  // so they cannot place the axis and the bounding box centre stays.
+  const SynthShape s = SynthBox({0.0, 0.0, 0.04}, {0.05, 0.09, 0.08});
+  const RgbdFrame f = RenderBin({s}, s.X_BS.translation(), 48);
+  std::mt19937_64 rng(5);
+  const AntipodalResult a =
+      AntipodalGrasps(f, InstancePixels(f, 1), MakeSceneCloud(f), GripperSpec{}, AntipodalParams{}, rng);
+  EXPECT_FALSE(a.axis_from_normals);
+  EXPECT_LT((a.axis_G - a.box_G.center().head<2>()).norm(), 0.03);
+}
+
 // Trains a classifier on segments of ray-cast frames (truth labels), like train-antipodal.
 std::shared_ptr<const SegmentClassifier> TrainOnSynthetic() {
   std::vector<Features> x;
