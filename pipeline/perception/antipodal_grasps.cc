@@ -42,6 +42,8 @@ void ValidateParams(const AntipodalParams& p) {
            "AntipodalParams.approach_angles = " << p.approach_angles);
   PB_CHECK(p.max_upward_approach >= -1.0 && p.max_upward_approach <= 1.0,
            "AntipodalParams.max_upward_approach = " << p.max_upward_approach);
+  PB_CHECK(p.max_approach_from_view > 0.0 && p.max_approach_from_view <= kPi,
+           "AntipodalParams.max_approach_from_view = " << p.max_approach_from_view);
   ValidateParams(p.clearance);
 }
 
@@ -189,17 +191,20 @@ AntipodalResult AntipodalGrasps(const RgbdFrame& frame, const std::vector<int>& 
       continue;
     }
     const Eigen::Vector3d mid = p - 0.5 * width * n;
-    // The approach DOF about n, from the camera's side outward.
-    Eigen::Vector3d e1 = (p - cam) - (p - cam).dot(n) * n;
+    // The approach DOF about n, from the horizontal view direction (into the bin's opening)
+    // outward; directions more than max_approach_from_view away from it are not tried (the
+    // arm comes in through the opening the camera looks through).
+    Eigen::Vector3d e1 = gx - gx.dot(n) * n;
     e1 = e1.norm() > 1e-6 ? Eigen::Vector3d(e1.normalized()) : n.unitOrthogonal();
     const Eigen::Vector3d e2 = n.cross(e1);
+    const double cos_view = std::cos(P.max_approach_from_view);
     const double opening = std::min(g.max_opening, width + 2 * P.clearance.opening_margin);
     bool placed = false;
     for (int j = 0; j < P.approach_angles && !placed; ++j) {
       const int step = (j + 1) / 2 * (j % 2 ? 1 : -1);
       const double th = 2 * kPi * step / P.approach_angles;
       const Eigen::Vector3d a = std::cos(th) * e1 + std::sin(th) * e2;
-      if (a.z() > P.max_upward_approach) continue;
+      if (a.z() > P.max_upward_approach || a.dot(gx) < cos_view) continue;
       const Eigen::Isometry3d X = ToolFrame(mid, a, n);
       if (!HandleIsClear(X, opening, local, g, P.clearance)) continue;
       GraspHandle h;

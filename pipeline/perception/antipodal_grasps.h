@@ -6,7 +6,8 @@
 // depth around them; the opposite contact P1 is where the line P - t n leaves the completed
 // object (or its bounding box); the remaining degree of freedom, the approach direction about
 // n, is discretised and the first direction whose fingers and hand are clear of every point
-// of the frame (handle_search.h's check) is taken, starting from the camera's side. Valid
+// of the frame (handle_search.h's check) is taken, starting from the camera's horizontal view
+// direction and at most max_approach_from_view from it (the bin's opening). Valid
 // grasps are collected until `wanted` (the paper's 30) and ranked by the distance of their
 // centre to the centroid of the completed object (closest first).
 //
@@ -44,6 +45,9 @@ struct AntipodalParams {
   double width_margin = 0.01;   // m per side: spans must be <= D - 2 width_margin
   int approach_angles = 12;     // the approach DOF about n, discretised over 360 deg
   double max_upward_approach = 0.3;  // z of the unit approach in B (from below: never)
+  // Approaches within this angle of the camera's horizontal view direction only (the arm
+  // enters the bin through the opening the wrist camera looks through; chosen).
+  double max_approach_from_view = 1.05;  // rad (60 deg)
   HandleSearchParams clearance; // finger and hand volumes (opening_margin, clearance, ...)
 };
 void ValidateParams(const AntipodalParams& params);
