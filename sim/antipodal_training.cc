@@ -2,11 +2,11 @@
 
 #include <cstdio>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/antipodal_segments_planner.h"
 #include "pipeline/perception/truth_box_detector.h"
-#include "pipeline/pick_cycle.h"
-#include "pipeline/random.h"
+#include "pipeline/pick/pick_cycle.h"
+#include "pipeline/core/random.h"
 #include "sim/perception_eval.h"
 
 namespace pb {

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "pipeline/check.h"
-#include "pipeline/random.h"
+#include "pipeline/core/check.h"
+#include "pipeline/core/random.h"
 
 namespace pb {
 
@@ -48,8 +48,9 @@ std::string SimWorld::RobotContactWithObject() const {
   const auto& inst = state_.scene().geom_instance();
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& con = d->contact[c];
+    // An object held between both pads is payload, not an obstacle.
     for (auto [a, b] : {std::pair{con.geom1, con.geom2}, std::pair{con.geom2, con.geom1}})
-      if (geom_robot_[a] && inst[b] > 0) {
+      if (geom_robot_[a] && inst[b] > 0 && !HeldBetweenPads(inst[b] - 1)) {
         const char* n = mj_id2name(m, mjOBJ_GEOM, b);
         return n ? n : "an object";
       }
@@ -89,6 +90,7 @@ bool StepUnlessCollided(SimWorld& world, MotionResult& r) {
   world.Step();
   if (!world.collision) return true;
   r.status = MotionStatus::kStopped;
+  r.cause = StopCause::kContact;
   r.message = "protective stop: " + *world.collision;
   return false;
 }
@@ -107,6 +109,7 @@ MotionResult SimArm::Execute(const JointTrajectory& traj, double timeout_s) {
   const double start_error = (traj.start() - s.ArmPositions()).cwiseAbs().maxCoeff();
   if (start_error > start_tolerance) {
     r.status = MotionStatus::kFault;
+    r.cause = StopCause::kStartMismatch;
     r.message = "trajectory starts " + std::to_string(start_error) + " rad from the arm";
     return r;
   }
@@ -136,6 +139,7 @@ MotionResult SimArm::Execute(const JointTrajectory& traj, double timeout_s) {
       // protective stop, anything else a timeout.
       const std::string blocker = world_.RobotContactWithObject();
       r.status = blocker.empty() ? MotionStatus::kTimeout : MotionStatus::kStopped;
+      r.cause = blocker.empty() ? StopCause::kNone : StopCause::kContact;
       r.message = blocker.empty() ? "the arm did not settle on the end of the trajectory"
                                   : "protective stop: the arm is blocked by " + blocker;
       break;

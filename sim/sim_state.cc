@@ -4,9 +4,10 @@
 #include <cmath>
 #include <sstream>
 
-#include "pipeline/check.h"
-#include "pipeline/pose.h"
-#include "pipeline/random.h"
+#include "pipeline/core/check.h"
+#include "pipeline/core/pose.h"
+#include "pipeline/core/random.h"
+#include "sim/contact_material.h"
 
 namespace pb {
 
@@ -43,6 +44,21 @@ SimState::SimState(std::shared_ptr<const SimScene> scene)
     data_ = mj_makeData(scene_->model());
   }
   PB_CHECK(data_ != nullptr, "mj_makeData failed (out of memory?)");
+  const mjModel* m = scene_->model();
+  for (int j = 0; j < 6; ++j) {
+    const int a = scene_->arm_actuator()[j];
+    PB_CHECK(m->actuator_forcelimited[a] && m->actuator_forcerange[2 * a + 1] > 0,
+             "arm actuator " << j << " has no force limit (models/ur10.xml forcerange)");
+    arm_torque_limit_[j] = m->actuator_forcerange[2 * a + 1];
+  }
+  for (int k = 0; k < 2; ++k) {
+    pad_geom_[k] = mj_name2id(m, mjOBJ_GEOM, kRg2PadGeoms[k]);
+    PB_CHECK(pad_geom_[k] >= 0, "scene has no RG2 pad geom " << kRg2PadGeoms[k]);
+  }
+  flange_body_ = scene_->flange_body_id();
+  PB_CHECK(flange_body_ >= 0, "scene has no flange body");
+  payload_qfrc_.assign(m->nv, 0.0);
+  held_touch_.assign(scene_->objects().size() + 1, 0);
   TeleportArm(scene_->observe_q());
   gripper_.Command(kRg2MaxOpening, kRg2MinForce);
 }
@@ -54,7 +70,7 @@ SimState::~SimState() {
   t_spare.scene = scene_;
 }
 
-void SimState::TeleportArm(const ArmJoints& q) {
+void SimState::TeleportArm(const Ur10Joints& q) {
   const mjModel* m = model();
   for (int j = 0; j < 6; ++j) {
     data_->qpos[scene_->arm_qpos_adr()[j]] = q[j];
@@ -66,14 +82,14 @@ void SimState::TeleportArm(const ArmJoints& q) {
   mj_forward(m, data_);
 }
 
-ArmJoints SimState::ArmVelocities() const {
-  ArmJoints qd;
+Ur10Joints SimState::ArmVelocities() const {
+  Ur10Joints qd;
   for (int j = 0; j < 6; ++j) qd[j] = data_->qvel[scene_->arm_dof_adr()[j]];
   return qd;
 }
 
-ArmJoints SimState::ArmPositions() const {
-  ArmJoints q;
+Ur10Joints SimState::ArmPositions() const {
+  Ur10Joints q;
   for (int j = 0; j < 6; ++j) q[j] = data_->qpos[scene_->arm_qpos_adr()[j]];
   return q;
 }
@@ -91,18 +107,69 @@ void SimState::CheckFinite(const char* where) const {
                              std::to_string(data_->time) + " s (blow-up)");
 }
 
+void SimState::MarkHeld(std::vector<int>& touch) const {
+  const auto& inst = scene_->geom_instance();
+  std::fill(touch.begin(), touch.end(), 0);
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    for (int k = 0; k < 2; ++k) {
+      if (con.geom1 == pad_geom_[k]) touch[inst[con.geom2]] |= 1 << k;
+      if (con.geom2 == pad_geom_[k]) touch[inst[con.geom1]] |= 1 << k;
+    }
+  }
+}
+
+Ur10Joints SimState::PayloadFeedForward() {
+  const mjModel* m = model();
+  MarkHeld(held_touch_);
+  Ur10Joints ff = Ur10Joints::Zero();
+  bool any = false;
+  for (std::size_t i = 1; i < held_touch_.size(); ++i) {
+    if (held_touch_[i] != 3) continue;  // touches both pads (instance 0 is "no object")
+    // The weight of a held object, as a load fixed to the flange at the object's centre of
+    // mass: the motors must give J^T (-m g).
+    if (!any) std::fill(payload_qfrc_.begin(), payload_qfrc_.end(), 0.0);
+    any = true;
+    const int body = scene_->objects()[i - 1].body_id;
+    mjtNum force[3], torque[3] = {0, 0, 0}, point[3];
+    for (int a = 0; a < 3; ++a) {
+      force[a] = -m->body_mass[body] * m->opt.gravity[a];
+      point[a] = data_->xipos[3 * body + a];
+    }
+    mj_applyFT(m, data_, force, torque, point, flange_body_, payload_qfrc_.data());
+  }
+  if (any)
+    for (int j = 0; j < 6; ++j) ff[j] = payload_qfrc_[scene_->arm_dof_adr()[j]];
+  return ff;
+}
+
 void SimState::Step(int n) {
   const mjModel* m = model();
   const auto& act = scene_->arm_actuator();
   const auto& dof = scene_->arm_dof_adr();
+  const auto& qadr = scene_->arm_qpos_adr();
   for (int k = 0; k < n; ++k) {
-    // The UR controller compensates gravity and Coriolis itself; the position servo only
-    // corrects tracking errors, and the set-point velocity is fed forward through the joint
-    // damping (the servo's D term). qfrc_bias is from the previous step (one step of lag).
+    // The UR controller compensates gravity and Coriolis itself (and the declared payload);
+    // the position servo corrects tracking errors, and the set-point velocity is fed forward
+    // through the D term. qfrc_bias and the contacts are from the previous step (one step of
+    // lag). The whole torque is clamped to the joint's limit; MuJoCo's actuator applies the P
+    // part (clamped by its forcerange too) and its passive damping -b qd the D part, so
+    // qfrc_applied carries the rest: P + applied - b qd = tau.
+    const Ur10Joints payload = PayloadFeedForward();
     for (int j = 0; j < 6; ++j) {
-      data_->ctrl[act[j]] = arm_target_[j];
-      data_->qfrc_applied[dof[j]] =
-          data_->qfrc_bias[dof[j]] + m->dof_damping[dof[j]] * arm_target_velocity_[j];
+      const int a = act[j], v = dof[j];
+      const double q = data_->qpos[qadr[j]], qd = data_->qvel[v];
+      const double kp = m->actuator_gainprm[mjNGAIN * a];
+      const double b = m->dof_damping[v];
+      const double limit = arm_torque_limit_[j];
+      const double p_term = kp * (arm_target_[j] - q);
+      const double demand =
+          p_term + b * (arm_target_velocity_[j] - qd) + data_->qfrc_bias[v] + payload[j];
+      const double tau = std::clamp(demand, -limit, limit);
+      data_->ctrl[a] = arm_target_[j];
+      data_->qfrc_applied[v] = tau - std::clamp(p_term, -limit, limit) + b * qd;
+      arm_torque_demand_[j] = demand;
+      arm_torque_[j] = tau;
     }
     gripper_.Step(m, data_);
     mj_step(m, data_);
@@ -298,7 +365,9 @@ void PackObjects(SimState& state, std::mt19937_64& rng, SettleReport& report) {
   CheckSpawnPenetration(state, sc, true);
 }
 
-// One placement and settle; throws InputError when the result is not a valid scene.
+// One placement and settle; throws InputError when the scenario cannot be placed (objects
+// interpenetrate at their explicit poses, no room to drop one) and SceneNotSettledError when
+// the placed scene does not come to rest inside the bin.
 void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& report) {
   const SimScene& scene = state.scene();
   const Scenario& sc = scene.scenario();
@@ -336,12 +405,22 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
     if (state.time() - t0 > pl.settle_time + dt / 2) {
       std::ostringstream os;
       os << sc.Where("placement.settle_time") << ": the scene did not come to rest within "
-         << pl.settle_time << " s; still moving:";
+         << pl.settle_time << " s;";
+      bool moving = false;
       for (int i = 0; i < n; ++i)
-        if (state.ObjectSpeed(i) >= pl.rest_speed || state.ObjectAngularSpeed(i) >= pl.rest_angular)
-          os << " " << objects[i].name << " (" << state.ObjectSpeed(i) << " m/s, "
-             << state.ObjectAngularSpeed(i) << " rad/s)";
-      throw InputError(os.str());
+        if (state.ObjectSpeed(i) >= pl.rest_speed || state.ObjectAngularSpeed(i) >= pl.rest_angular) {
+          os << (moving ? ", " : " still moving: ") << objects[i].name << " (" << state.ObjectSpeed(i)
+             << " m/s, " << state.ObjectAngularSpeed(i) << " rad/s; rest below " << pl.rest_speed << " m/s, "
+             << pl.rest_angular << " rad/s)";
+          moving = true;
+        }
+      if (!moving) {
+        os << " every object (";
+        for (int i = 0; i < n; ++i) os << (i ? ", " : "") << objects[i].name;
+        os << ") was at rest for only " << (rest_since >= 0 ? state.time() - rest_since : 0.0)
+           << " s of placement.rest_duration " << pl.rest_duration << " s";
+      }
+      throw SceneNotSettledError(os.str());
     }
   }
   report.settle_time = state.time() - t0;
@@ -356,7 +435,7 @@ void PlaceAndSettleOnce(SimState& state, std::mt19937_64& rng, SettleReport& rep
       os << sc.Where("objects[" + std::to_string(i) + "]") << ": object '" << objects[i].name
          << "' is not inside the bin after settling (centre at " << c.transpose()
          << " m in the bin frame)";
-      throw InputError(os.str());
+      throw SceneNotSettledError(os.str());
     }
   }
 
@@ -386,6 +465,10 @@ SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed) {
         if (attempt == kDropAttempts)
           throw InputError(std::string(e.what()) + " (in each of " +
                            std::to_string(kDropAttempts) + " drops)");
+      } catch (const SceneNotSettledError& e) {
+        if (attempt == kDropAttempts)
+          throw SceneNotSettledError(std::string(e.what()) + " (in each of " +
+                                     std::to_string(kDropAttempts) + " drops)");
       }
     }
   }

@@ -8,13 +8,14 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "sim/rg2_model.h"
 #include "sim/scene.h"
 
 namespace pb {
 
-using ArmJoints = Eigen::Matrix<double, 6, 1>;
+
 
 class SimState {
  public:
@@ -29,20 +30,33 @@ class SimState {
   const mjData* data() const { return data_; }
 
   // Puts the arm at q at rest (positions, targets), and recomputes kinematics.
-  void TeleportArm(const ArmJoints& q);
+  void TeleportArm(const Ur10Joints& q);
   // Servo set-point: position and the velocity it moves with (rad/s, feed-forward through
   // the joint damping, so that a moving joint does not lag).
-  void SetArmTarget(const ArmJoints& q, const ArmJoints& qd = ArmJoints::Zero()) {
+  void SetArmTarget(const Ur10Joints& q, const Ur10Joints& qd = Ur10Joints::Zero()) {
     arm_target_ = q;
     arm_target_velocity_ = qd;
   }
-  const ArmJoints& arm_target() const { return arm_target_; }
-  ArmJoints ArmPositions() const;
-  ArmJoints ArmVelocities() const;
+  const Ur10Joints& arm_target() const { return arm_target_; }
+  Ur10Joints ArmPositions() const;
+  Ur10Joints ArmVelocities() const;
 
   // Advances n physics steps with the arm servoing to its target. Throws
   // SimUnstableError when the state becomes non-finite or MuJoCo reports instability.
+  //
+  // The servo, per joint: tau = clamp(kp (q_ref - q) + b (qd_ref - qd) + bias + payload,
+  // +-limit), the whole motor torque (P, D and feed-forward) within the UR10's limits (the
+  // actuators' forcerange, 330, 330, 150, 56, 56, 56 N m), as on the real arm. bias is
+  // MuJoCo's gravity and Coriolis term of the arm itself; payload the weight of the objects
+  // held between both pads, as a UR program declares its payload (set_payload) after a grip.
+  // kp is the position actuator's gain, b the joint damping (the D term, integrated
+  // implicitly by MuJoCo).
   void Step(int n = 1);
+  // The servo's torque of the last step (N m, after the clamp) and what it asked for before
+  // the clamp; the applied torque stays within the limits, the demand may exceed them.
+  const Ur10Joints& arm_torque() const { return arm_torque_; }
+  const Ur10Joints& arm_torque_demand() const { return arm_torque_demand_; }
+  const Ur10Joints& arm_torque_limit() const { return arm_torque_limit_; }
   double time() const { return data_->time; }
 
   // The simulated RG2 firmware; Step() runs it every physics step. Starts fully open.
@@ -58,10 +72,21 @@ class SimState {
 
  private:
   void CheckFinite(const char* where) const;
+  // Generalized force (arm joints) that holds the payload's weight against gravity.
+  Ur10Joints PayloadFeedForward();
+  // touch[instance] = bit 0 if the object touches the left pad, bit 1 the right one.
+  void MarkHeld(std::vector<int>& touch) const;
   std::shared_ptr<const SimScene> scene_;
   mjData* data_ = nullptr;
-  ArmJoints arm_target_ = ArmJoints::Zero();
-  ArmJoints arm_target_velocity_ = ArmJoints::Zero();
+  Ur10Joints arm_target_ = Ur10Joints::Zero();
+  Ur10Joints arm_target_velocity_ = Ur10Joints::Zero();
+  Ur10Joints arm_torque_ = Ur10Joints::Zero();
+  Ur10Joints arm_torque_demand_ = Ur10Joints::Zero();
+  Ur10Joints arm_torque_limit_ = Ur10Joints::Zero();
+  int pad_geom_[2] = {-1, -1};
+  int flange_body_ = -1;
+  std::vector<mjtNum> payload_qfrc_;  // nv, scratch for mj_applyFT
+  std::vector<int> held_touch_;       // objects + 1, scratch for MarkHeld
   Rg2Controller gripper_;
 };
 
@@ -75,7 +100,8 @@ struct SettleReport {
 // interpenetrates deeply, settles the scene until every object is at rest and inside the
 // bin, and picks the target (by name, or at random). The random streams come from `seed`
 // (RngStream::kPlacement, kTarget). Throws InputError naming the scenario file, line and
-// key when the scene cannot be made valid.
+// key when the scenario cannot be placed, SceneNotSettledError (naming the objects and the key)
+// when the seeded scene does not come to rest inside the bin.
 SettleReport PlaceAndSettle(SimState& state, std::uint64_t seed);
 
 }  // namespace pb

@@ -1,4 +1,5 @@
-#include "tools/perception_commands.h"
+// pickbench train-gmm and eval-perception.
+#include "tools/commands.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -6,7 +7,7 @@
 #include <memory>
 
 #include "sim/perception_eval.h"
-#include "tools/planner_commands.h"
+#include "tools/eval_planners.h"
 
 namespace pb {
 
@@ -64,7 +65,7 @@ int RunEval(const EvalCommand& c) {
 
 }  // namespace
 
-std::function<int()> AddPerceptionCommands(CLI::App& app) {
+CommandRunner AddPerceptionCommands(CLI::App& app) {
   auto train = std::make_shared<TrainCommand>();
   CLI::App* t = app.add_subcommand(
       "train-gmm", "render a perception suite's training frames and fit the GMM and histogram models");
@@ -88,7 +89,7 @@ std::function<int()> AddPerceptionCommands(CLI::App& app) {
       ->check(CLI::Range(0, 10000));
   e->add_option("--planner", eval->planners,
                 "planner(s) to run instead of gmm_handles per --gmm: gmm_handles, gmm_handles_nogmm, "
-                "quadric_handles, antipodal_segments, each also as NAME+refine (repeatable)");
+                "quadric_handles, antipodal_segments, each also as NAME+refine, or exec:COMMAND (repeatable)");
   e->add_option("--svm", eval->svm, "antipodal_segments' SVM model (default: models/perception/antipodal_svm.yaml)");
 
   return [t, e, train, eval]() -> int {

@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/grasp_handle.h"
+#include "pipeline/robot/grasp_handle.h"
 #include "pipeline/perception/handle_search.h"
-#include "pipeline/rg2_geometry.h"
-#include "pipeline/rgbd_frame.h"
+#include "pipeline/robot/rg2_geometry.h"
+#include "pipeline/core/rgbd_frame.h"
 
 namespace pb {
 

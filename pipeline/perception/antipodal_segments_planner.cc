@@ -5,8 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "pipeline/check.h"
-#include "pipeline/handle_overlay.h"
+#include "pipeline/core/check.h"
+#include "pipeline/perception/handle_overlay.h"
 #include "pipeline/perception/planner_support.h"
 
 namespace pb {

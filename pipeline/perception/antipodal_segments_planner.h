@@ -18,7 +18,7 @@
 #include "pipeline/perception/depth_segmentation.h"
 #include "pipeline/perception/detector.h"
 #include "pipeline/perception/detector_factory.h"
-#include "pipeline/planner.h"
+#include "pipeline/perception/planner.h"
 
 namespace pb {
 

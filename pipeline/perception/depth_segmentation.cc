@@ -9,7 +9,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/segmentation.hpp>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
 #include "pipeline/perception/planner_support.h"
 
 namespace pb {
@@ -351,8 +352,7 @@ double SegmentClassifier::Margin(const std::array<float, kSegmentFeatureCount>& 
 
 void SegmentClassifier::Save(const std::filesystem::path& path) const {
   PB_CHECK(trained(), "SegmentClassifier::Save: not trained");
-  cv::FileStorage fs(path.string(), cv::FileStorage::WRITE);
-  if (!fs.isOpened()) throw InputError(path.string() + ": cannot write the SVM model");
+  cv::FileStorage fs(path.filename().string(), cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs << "format" << "pickbench-segment-svm" << "version" << 1;
   fs << "features" << "[";
   for (const char* n : SegmentFeatureNames()) fs << n;
@@ -361,15 +361,17 @@ void SegmentClassifier::Save(const std::filesystem::path& path) const {
   fs << "svm" << "{";
   svm_->write(fs);
   fs << "}";
+  WriteFile(path, fs.releaseAndGetString());
 }
 
 SegmentClassifier SegmentClassifier::Load(const std::filesystem::path& path) {
   const std::string f = path.string();
   if (!std::filesystem::exists(path))
     throw InputError(f + ": no SVM model file (train one with pickbench train-antipodal)");
+  const std::string text = ReadInputFile(path, "SVM model");
   SegmentClassifier c;
   try {
-    cv::FileStorage fs(f, cv::FileStorage::READ);
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) throw InputError(f + ": cannot read the SVM model");
     if (static_cast<std::string>(fs["format"]) != "pickbench-segment-svm")
       throw InputError(f + ": format: expected 'pickbench-segment-svm'");

@@ -23,7 +23,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
 
-#include "pipeline/rgbd_frame.h"
+#include "pipeline/core/rgbd_frame.h"
 
 namespace pb {
 

@@ -38,7 +38,7 @@
 #include <opencv2/core.hpp>
 
 #include "pipeline/perception/detector.h"
-#include "pipeline/rgbd_frame.h"
+#include "pipeline/core/rgbd_frame.h"
 
 namespace pb {
 
@@ -112,6 +112,9 @@ class HistogramDetectorModel {
   // (histogram row-major, hue rows). Errors name the file and the key.
   void Save(const std::filesystem::path& path) const;
   static HistogramDetectorModel Load(const std::filesystem::path& path);
+  // Adds the templates of `other` for objects this model does not have yet. Throws
+  // pb::InputError when the bins differ.
+  void Merge(const HistogramDetectorModel& other);
 
  private:
   struct Entry {

@@ -3,8 +3,8 @@
 #include <limits>
 #include <sstream>
 
-#include "pipeline/check.h"
-#include "pipeline/pick_cycle.h"
+#include "pipeline/core/check.h"
+#include "pipeline/pick/pick_cycle.h"
 
 namespace pb {
 

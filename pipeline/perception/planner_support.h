@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "pipeline/perception/handle_search.h"
-#include "pipeline/planner.h"
-#include "pipeline/rgbd_frame.h"
+#include "pipeline/perception/planner.h"
+#include "pipeline/core/rgbd_frame.h"
 
 namespace pb {
 

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/quadric_shells.h"
 
 namespace pb {
@@ -175,26 +175,28 @@ void ValidateParams(const PrimitiveFitParams& p) {
 double FittedPrimitive::SpanAlong(const Eigen::Vector3d& d0) const {
   const Eigen::Vector3d d = d0.normalized();
   switch (shape) {
-    case PrimitiveShape::kBox:
+    case Shape::kBox:
       return 2.0 * (half_extents.array() * (axes.transpose() * d).array().abs()).sum();
-    case PrimitiveShape::kCylinder: {
+    case Shape::kCylinder: {
       const double c = std::abs(d.dot(axis));
       const double across = c < 1.0 - 1e-9 ? 2.0 * radius / std::sqrt(1.0 - c * c) : 1e9;
       const double along = c > 1e-9 ? length / c : 1e9;
       return std::min(across, along);
     }
-    case PrimitiveShape::kSphere: return 2.0 * radius;
-    case PrimitiveShape::kUnknown: break;
+    case Shape::kSphere: return 2.0 * radius;
+    case Shape::kUnknown:
+    case Shape::kMesh: break;
   }
   return 0.0;
 }
 
 double FittedPrimitive::Size() const {
   switch (shape) {
-    case PrimitiveShape::kBox: return half_extents.maxCoeff();
-    case PrimitiveShape::kCylinder: return std::max(radius, length / 2);
-    case PrimitiveShape::kSphere: return radius;
-    case PrimitiveShape::kUnknown: break;
+    case Shape::kBox: return half_extents.maxCoeff();
+    case Shape::kCylinder: return std::max(radius, length / 2);
+    case Shape::kSphere: return radius;
+    case Shape::kUnknown:
+    case Shape::kMesh: break;
   }
   return 0.0;
 }
@@ -202,7 +204,7 @@ double FittedPrimitive::Size() const {
 FittedPrimitive FitSphere(const std::vector<Eigen::Vector3d>& pts_in, const PrimitiveFitParams& p) {
   ValidateParams(p);
   FittedPrimitive f;
-  f.shape = PrimitiveShape::kSphere;
+  f.shape = Shape::kSphere;
   const auto pts = Stride(pts_in, p.max_points);
   if (pts.size() < 10) {
     f.reason = "sphere fit: " + std::to_string(pts.size()) + " point(s), need >= 10";
@@ -249,7 +251,7 @@ FittedPrimitive FitCylinder(const std::vector<Eigen::Vector3d>& pts_in, const st
   ValidateParams(p);
   PB_CHECK(pts_in.size() == nrm_in.size(), "FitCylinder: " << pts_in.size() << " points, " << nrm_in.size() << " normals");
   FittedPrimitive f;
-  f.shape = PrimitiveShape::kCylinder;
+  f.shape = Shape::kCylinder;
   const auto pts = Stride(pts_in, p.max_points);
   const auto nrm = Stride(nrm_in, p.max_points);
   if (pts.size() < 10) {
@@ -326,7 +328,7 @@ FittedPrimitive FitBox(const std::vector<Eigen::Vector3d>& pts_in, const std::ve
   ValidateParams(p);
   PB_CHECK(pts_in.size() == nrm_in.size(), "FitBox: " << pts_in.size() << " points, " << nrm_in.size() << " normals");
   FittedPrimitive f;
-  f.shape = PrimitiveShape::kBox;
+  f.shape = Shape::kBox;
   const auto pts = Stride(pts_in, p.max_points);
   const auto nrm = Stride(nrm_in, p.max_points);
   if (pts.size() < 10) {

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/grasp_handle.h"
+#include "pipeline/robot/grasp_handle.h"
 
 namespace pb {
 
@@ -43,7 +43,7 @@ void ValidateParams(const PrimitiveFitParams& params);
 
 // One fitted primitive.
 struct FittedPrimitive {
-  PrimitiveShape shape = PrimitiveShape::kUnknown;
+  Shape shape = Shape::kUnknown;
   // The volume centroid: box, sphere and (finite) cylinder centre.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // box: edge directions (columns)
@@ -67,7 +67,7 @@ struct ShapeMatch {
   double planarity = 0.0, sphericity = 0.0;  // eq. 2
   bool planar = false;
   std::string reason;                    // why there is no primitive (empty when there is)
-  bool ok() const { return best.shape != PrimitiveShape::kUnknown; }
+  bool ok() const { return best.shape != Shape::kUnknown; }
 };
 
 // Fits the three primitives to the points (and their unit normals, same length, pointing

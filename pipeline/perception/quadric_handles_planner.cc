@@ -5,8 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "pipeline/check.h"
-#include "pipeline/handle_overlay.h"
+#include "pipeline/core/check.h"
+#include "pipeline/perception/handle_overlay.h"
 #include "pipeline/perception/planner_support.h"
 
 namespace pb {
@@ -124,7 +124,7 @@ PlanResult QuadricHandlesPlanner::Plan(const RgbdFrame& frame, const std::string
         const double view_angle =
             std::acos(std::clamp(d_B.dot((tcp_B - cam_B).normalized()), -1.0, 1.0));
         h.width = width;
-        h.shape = PrimitiveShape::kCylinder;
+        h.shape = Shape::kCylinder;
         h.planner = name();
         h.target = target;
         // More shells: a longer, better supported handle (ten Pas and Platt rank handles by

@@ -19,7 +19,7 @@
 #include "pipeline/perception/detector_factory.h"
 #include "pipeline/perception/handle_search.h"
 #include "pipeline/perception/quadric_shells.h"
-#include "pipeline/planner.h"
+#include "pipeline/perception/planner.h"
 
 namespace pb {
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/planner_support.h"
 
 namespace pb {

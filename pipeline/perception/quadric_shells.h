@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "pipeline/perception/taubin.h"
-#include "pipeline/rgbd_frame.h"
+#include "pipeline/core/rgbd_frame.h"
 
 namespace pb {
 

@@ -9,7 +9,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/planner_support.h"
 
 namespace pb {
@@ -238,7 +238,7 @@ std::vector<GraspHandle> RefineHandles(const RgbdFrame& frame, const std::vector
       const double width = span <= max_span ? std::max(h.width, span) : h.width;
       const double opening = std::min(g.max_opening, width + 2 * P.clearance.opening_margin);
       const SceneCloud local = LocalScene(scene, c_B, size + P.clearance.scene_radius);
-      if (h.shape == PrimitiveShape::kUnknown) h.shape = prim.shape;
+      if (h.shape == Shape::kUnknown) h.shape = prim.shape;
       // The planner's own pose stays a candidate (scored by its own distance): a re-centred
       // pose may be one the arm cannot reach, and the pick cycle then falls back to it.
       const double dist0 = (h.position() - c_B).norm() / size;
@@ -288,7 +288,7 @@ PlanResult RefinePlanner::Plan(const RgbdFrame& frame, const std::string& target
   out.handles = RefineHandles(frame, out.handles, gripper, params_, &debug_);
   clock.Mark("refine");
   for (auto& h : out.handles) h.planner = name();
-  if (out.detected_shape == PrimitiveShape::kUnknown && !debug_.regions.empty() && debug_.regions.front().ok())
+  if (out.detected_shape == Shape::kUnknown && !debug_.regions.empty() && debug_.regions.front().ok())
     out.detected_shape = debug_.regions.front().match.best.shape;
   return out;
 }

@@ -30,7 +30,7 @@
 #include "pipeline/perception/depth_segmentation.h"
 #include "pipeline/perception/handle_search.h"
 #include "pipeline/perception/primitive_fitting.h"
-#include "pipeline/planner.h"
+#include "pipeline/perception/planner.h"
 
 namespace pb {
 

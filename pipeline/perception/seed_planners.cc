@@ -1,6 +1,6 @@
 #include "pipeline/perception/seed_planners.h"
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/antipodal_segments_planner.h"
 #include "pipeline/perception/gmm_handles_planner.h"
 #include "pipeline/perception/quadric_handles_planner.h"

@@ -5,7 +5,8 @@
 //   quadric_handles                  (quadric_handles_planner.h)
 //   antipodal_segments               (antipodal_segments_planner.h)
 //   NAME+refine                      (refine_stage.h) over any of these, e.g. gmm_handles+refine
-// The planner registry of the layout refactor can take this over; it only builds planners.
+// The planner registry (planner_registry.h) builds the context from a PlannerContext and calls
+// MakeSeedPlanner; eval-perception builds it per frame.
 #pragma once
 
 #include <filesystem>
@@ -16,7 +17,7 @@
 #include "pipeline/perception/depth_segmentation.h"
 #include "pipeline/perception/detector_factory.h"
 #include "pipeline/perception/gmm.h"
-#include "pipeline/planner.h"
+#include "pipeline/perception/planner.h"
 
 namespace pb {
 

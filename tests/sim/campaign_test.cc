@@ -6,10 +6,11 @@
 #include <csignal>
 #include <fstream>
 
-#include "pipeline/check.h"
-#include "pipeline/results.h"
-#include "sim/campaign.h"
-#include "sim/suite.h"
+#include "pipeline/core/check.h"
+#include "pipeline/results/results.h"
+#include "pipeline/campaign/campaign.h"
+#include "sim/sim_backend.h"
+#include "pipeline/campaign/suite.h"
 #include "tests/test_data.h"
 
 namespace pb {
@@ -33,14 +34,19 @@ target: ball
 )";
 
 // Three objects standing apart, cleared pick by pick.
+// Three objects standing well apart (13 cm between centres; packed placement keeps only 3 mm
+// between them, and at the RG2's real friction a ball gripped 3 mm from a box can squeeze out
+// while the pad lifts the box).
 constexpr const char* kClearThree = R"(name: clear_three
-placement: {mode: packed, margin: 0.06}
 pick: {hold_time: 0.3}
 campaign: {declutter: true}
 objects:
-  - {name: box_a, shape: box, size: [0.06, 0.05, 0.12], mass: 0.2, color: [0.8, 0.2, 0.2]}
-  - {name: can_b, shape: cylinder, radius: 0.03, height: 0.11, mass: 0.2, color: [0.2, 0.6, 0.2]}
-  - {name: ball_c, shape: sphere, radius: 0.033, mass: 0.1, color: [0.9, 0.5, 0.1]}
+  - {name: box_a, shape: box, size: [0.06, 0.05, 0.12], mass: 0.2, color: [0.8, 0.2, 0.2],
+     pose: {xyz: [0, -0.13, 0.06]}}
+  - {name: can_b, shape: cylinder, radius: 0.03, height: 0.11, mass: 0.2, color: [0.2, 0.6, 0.2],
+     pose: {xyz: [0, 0, 0.055]}}
+  - {name: ball_c, shape: sphere, radius: 0.033, mass: 0.1, color: [0.9, 0.5, 0.1],
+     pose: {xyz: [0, 0.13, 0.033]}}
 target: random
 )";
 
@@ -126,6 +132,8 @@ class Campaign : public ::testing::Test {
   }
   static CampaignOptions Options(const std::filesystem::path& out) {
     CampaignOptions opt;
+  opt.backend = MakeSimBackend();
+    opt.backend = MakeSimBackend();
     opt.inputs = {*suite_};
     opt.out = out;
     return opt;
@@ -222,6 +230,7 @@ TEST_F(Campaign, ResumeDropsATornLineAndRunsOnlyWhatIsMissing) {
 TEST(CampaignDeclutter, RoundsPickUntilTheBinIsClear) {
   const auto dir = testing::ScratchDir("campaign_declutter");
   CampaignOptions opt;
+  opt.backend = MakeSimBackend();
   opt.inputs = {Write(dir, "clear.yaml", kClearThree)};
   opt.trials = 1;
   opt.seed = 3;
@@ -279,10 +288,11 @@ class CrashingPlanner : public GraspPlanner {
 TEST(CampaignWorkers, ACrashedWorkerIsAnErrorRecordAndTheRunGoesOn) {
   const auto dir = testing::ScratchDir("campaign_crash");
   CampaignOptions opt;
+  opt.backend = MakeSimBackend();
   opt.inputs = {Write(dir, "box.yaml", kFastBox)};
   opt.trials = 2;
   opt.jobs = 1;
-  opt.user_planner = [](const SimState&) { return std::make_unique<CrashingPlanner>(); };
+  opt.user_planner = [](const PlannerContext&) { return std::make_unique<CrashingPlanner>(); };
   opt.user_planner_name = "crasher";
   opt.write_reports = false;
   const CampaignSummary s = RunCampaign(opt);
@@ -297,6 +307,7 @@ TEST(CampaignWorkers, ACrashedWorkerIsAnErrorRecordAndTheRunGoesOn) {
 TEST(CampaignInput, BadInputIsRefusedBeforeAnythingRuns) {
   const auto dir = testing::ScratchDir("campaign_input");
   CampaignOptions opt;
+  opt.backend = MakeSimBackend();
   opt.inputs = {Write(dir, "box.yaml", kFastBox)};
   opt.planners = {"psychic"};
   try {

@@ -2,11 +2,11 @@
 // eval-perception with quadric_handles, antipodal_segments and antipodal_segments+refine on it.
 #include <gtest/gtest.h>
 
-#include "pipeline/check.h"
+#include "pipeline/core/check.h"
 #include "pipeline/perception/seed_planners.h"
 #include "sim/antipodal_training.h"
 #include "sim/perception_eval.h"
-#include "sim/trial.h"
+#include "pipeline/perception/planner_registry.h"
 #include "tests/test_data.h"
 
 namespace pb {
@@ -59,7 +59,11 @@ TEST(SeedPlannersEval, NamesAndMissingModels) {
   EXPECT_TRUE(IsSeedPlanner("antipodal_segments+refine+refine"));
   EXPECT_FALSE(IsSeedPlanner("+refine"));
   EXPECT_FALSE(IsSeedPlanner("oracle+refine"));
-  EXPECT_TRUE(IsBuiltInPlanner("antipodal_segments+refine"));
+  // The registry takes every perception planner with +refine, never the oracle.
+  EXPECT_NO_THROW(CheckPlannerName("antipodal_segments+refine", false));
+  EXPECT_NO_THROW(CheckPlannerName("gmm_handles+refine+refine", false));
+  EXPECT_THROW(CheckPlannerName("oracle+refine", true), InputError);
+  EXPECT_THROW(CheckPlannerName("psychic+refine", true), InputError);
   SeedPlannerContext ctx;
   ctx.detector_options.instance_ids = {{"soap", 1}};
   try {

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -55,6 +56,24 @@ TEST(PlannerCli, UnknownPlannersAndMissingModelsExitTwo) {
   const CliRun pick = Pickbench("pick " + testing::RepoPath("scenarios/single_box.yaml").string() +
                                 " --planner oracle+refine --out " + (dir / "c").string());
   EXPECT_EQ(pick.code, 2) << pick.output;
+}
+
+TEST(PlannerCli, ExecPlannerCrashIsThePicksOutcomeNotTheCommands) {
+  const auto dir = testing::ScratchDir("planner_cli_exec");
+  const std::string planner = "'exec:/usr/bin/python3 " +
+                              testing::RepoPath("tests/data/exec_planners/misbehaving_planner.py").string() + " crash'";
+  const CliRun r = Pickbench("pick " + testing::RepoPath("scenarios/single_box.yaml").string() + " --planner " + planner +
+                             " --out " + (dir / "pick").string());
+  EXPECT_EQ(r.code, 1) << r.output;  // a failed pick, not bad input or a crash of pickbench
+  std::ifstream in(dir / "pick" / "trial.json");
+  ASSERT_TRUE(in) << r.output;
+  const nlohmann::json trial = nlohmann::json::parse(in);
+  EXPECT_EQ(trial["outcome"], "planner_error") << trial.dump();
+  EXPECT_NE(trial["message"].get<std::string>().find("killed by signal"), std::string::npos) << trial.dump();
+  const CliRun empty = Pickbench("pick " + testing::RepoPath("scenarios/single_box.yaml").string() +
+                                 " --planner exec: --out " + (dir / "empty").string());
+  EXPECT_EQ(empty.code, 2) << empty.output;
+  EXPECT_NE(empty.output.find("no command after 'exec:'"), std::string::npos) << empty.output;
 }
 
 }  // namespace

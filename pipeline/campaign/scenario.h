@@ -1,0 +1,255 @@
+// Scenario files: a cell (models/cells/*.yaml, with any of its keys overridden), the objects,
+// how they are placed, the lights, the physics, the target of a pick, how it is scored and how
+// a campaign uses it - plain config structs with defaults (units in the comments), each field
+// listed once (pipeline/core/config.h).
+//
+// LoadScenario() reads the cell file the scenario names (`cell:`, default
+// models/cells/default.yaml), then the scenario on top of it: its `rack`, `robot`, `camera`,
+// `gripper`, `pick` and `safety` sections override the cell's keys one by one. Unknown keys,
+// wrong types and values out of range throw pb::InputError "FILE:LINE: KEY: problem".
+// scenarios/README.md documents every key; a test keeps the two in step.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pipeline/core/config.h"
+#include "pipeline/core/pose.h"
+#include "pipeline/core/shape.h"
+#include "pipeline/pick/cell_file.h"
+
+namespace pb {
+
+// A spot light (MuJoCo's default 45 deg cut-off) or a directional light.
+struct LightConfig {
+  Eigen::Vector3d pos{0.1, -0.4, 1.7};     // m, world
+  Eigen::Vector3d dir{0.9, 0.4, -0.85};    // direction (normalised on load)
+  double diffuse = 0.6;                    // 0-1 intensity of the diffuse term
+  double specular = 0.1;                   // 0-1
+  bool directional = false;
+  bool castshadow = true;
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("pos", pos);
+    v("dir", dir);
+    v("diffuse", diffuse, Between(0.0, 1.0));
+    v("specular", specular, Between(0.0, 1.0));
+    v("directional", directional);
+    v("castshadow", castshadow);
+  }
+  void Validate(const ConfigCheck& c) const {
+    c.Require(dir.norm() > 1e-9, "dir", "must not be zero");
+  }
+};
+
+// Seeded variation of the lights per render: intensity scaled by 1 + U(-intensity, intensity)
+// and position moved by U(-position, position) on each axis.
+struct LightVariationConfig {
+  double intensity = 0.0;  // fraction
+  double position = 0.0;   // m
+  double ambient = 0.25;   // 0-1, global ambient light
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("intensity", intensity, Between(0.0, 0.9));
+    v("position", position, Between(0.0, 1.0));
+    v("ambient", ambient, Between(0.0, 1.0));
+  }
+};
+
+enum class TextureType { kNone, kChecker, kStripes };
+inline constexpr std::array<std::pair<const char*, TextureType>, 3> ConfigEnumNames(TextureType) {
+  return {{{"none", TextureType::kNone}, {"checker", TextureType::kChecker}, {"stripes", TextureType::kStripes}}};
+}
+
+struct TextureConfig {
+  TextureType type = TextureType::kNone;
+  Eigen::Vector3d color2{1.0, 1.0, 1.0};  // RGB 0-1, the texture's second colour
+  double scale = 4.0;                     // pattern repeats per object
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("type", type);
+    v("color2", color2, Between(0.0, 1.0));
+    v("scale", scale, Between(0.5, 64.0));
+  }
+};
+
+// A mesh's scale: one number for all axes, or a list of three.
+struct MeshScale {
+  Eigen::Vector3d value{1, 1, 1};
+  static void FromYaml(const ConfigReader& r, const YAML::Node& n, const std::string& key, MeshScale& out);
+  nlohmann::json ToJson() const { return {value.x(), value.y(), value.z()}; }
+};
+
+struct ObjectConfig {
+  std::string name;
+  Shape shape = Shape::kBox;
+  Eigen::Vector3d size{0.06, 0.06, 0.10};  // box: full extents x, y, z (m)
+  double radius = 0.03;                    // cylinder, sphere (m)
+  double height = 0.10;                    // cylinder length along its axis (m)
+  std::filesystem::path mesh_file;         // mesh: OBJ, STL, PLY, resolved against the scenario dir
+  MeshScale mesh_scale;                    // mesh: scale per axis
+  double mass = 0.2;                       // kg
+  double friction = 0.8;                   // sliding friction coefficient
+  std::string material;                    // contact material (sim/contact_material.h); "" = friction
+  Eigen::Vector3d color{0.8, 0.2, 0.2};    // RGB 0-1
+  TextureConfig texture;
+  std::optional<PoseConfig> pose;          // bin frame; required for explicit placement
+  int source_line = 0;                     // line of the object in the scenario file (errors)
+  bool friction_given = false;             // the file set `friction` (not only its default)
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("name", name);
+    v("shape", shape);
+    v("size", size, Above(0.0));
+    v("radius", radius, Above(0.0));
+    v("height", height, Above(0.0));
+    v("mesh", mesh_file);
+    v("scale", mesh_scale);
+    v("mass", mass, Between(0.001, 10.0));
+    v("friction", friction, Between(0.0, 5.0));
+    v("material", material);
+    v("color", color, Between(0.0, 1.0));
+    v("texture", texture);
+    v("pose", pose);
+  }
+  // Each shape takes its own size keys and no others, so a typo never goes unnoticed.
+  void Validate(const ConfigCheck& c) const;
+};
+
+// explicit: each object at its pose. drop: a pile, dropped one by one at random poses.
+// packed: standing upright (object z up) at random positions and headings, as in the
+// "packed" scenes of the VGN protocol.
+enum class PlacementMode { kExplicit, kDrop, kPacked };
+inline constexpr std::array<std::pair<const char*, PlacementMode>, 3> ConfigEnumNames(PlacementMode) {
+  return {{{"explicit", PlacementMode::kExplicit}, {"drop", PlacementMode::kDrop}, {"packed", PlacementMode::kPacked}}};
+}
+
+struct PlacementConfig {
+  PlacementMode mode = PlacementMode::kExplicit;
+  double drop_height = 0.05;     // m, clearance of the lowest spawn above the bin floor
+  double margin = 0.01;          // m, kept free from the walls when spawning
+  double settle_time = 3.0;      // s, longest simulated settle before giving up
+  double rest_speed = 0.01;      // m/s, an object is at rest below this speed ...
+  double rest_angular = 0.1;     // rad/s, ... and this angular speed ...
+  double rest_duration = 0.25;   // s, ... held for this long
+  double max_penetration = 0.003;  // m, deepest interpenetration accepted at spawn
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("mode", mode);
+    v("drop_height", drop_height, Between(0.0, 1.0));
+    v("margin", margin, Between(0.0, 0.2));
+    v("settle_time", settle_time, Between(0.01, 60.0));
+    v("rest_speed", rest_speed, Above(0.0));
+    v("rest_angular", rest_angular, Above(0.0));
+    v("rest_duration", rest_duration, Between(0.0, 10.0));
+    v("max_penetration", max_penetration, Between(0.0, 0.05));
+  }
+};
+
+struct PhysicsConfig {
+  double timestep = 0.002;           // s
+  // Euler: MuJoCo integrates joint damping implicitly in Euler, which is all the stiff parts
+  // of the arm servo and the fingers need (see models/rg2.xml), at less cost than implicit.
+  std::string integrator = "Euler";  // Euler | RK4 | implicit
+  std::string cone = "elliptic";     // pyramidal | elliptic
+  double impratio = 10.0;            // frictional-to-normal impedance ratio
+  int iterations = 50;               // constraint solver iterations
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("timestep", timestep, Between(1e-4, 0.01));
+    v("integrator", integrator, OneOf{{"Euler", "RK4", "implicit"}});
+    v("cone", cone, OneOf{{"pyramidal", "elliptic"}});
+    v("impratio", impratio, Between(1.0, 100.0));
+    v("iterations", iterations, Between(1, 1000));
+  }
+};
+
+// How a campaign (`pickbench run`) uses the scenario.
+struct CampaignConfig {
+  // Clear the bin, VGN protocol: each trial is a round of picks from the same settled scene
+  // (a lifted object is removed) until the bin is clear, no grasp is found or two picks in a
+  // row fail. Every pick is one record.
+  bool declutter = false;
+  int max_picks = 0;  // picks per round at most; 0: 2 x objects + 1 (the protocol's own bound)
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("declutter", declutter);
+    v("max_picks", max_picks, Between(0, 1000));
+  }
+};
+
+struct Scenario {
+  std::filesystem::path file;  // where it was read from (for errors and mesh paths)
+  std::string name;            // default: the file's stem
+  std::string description;
+  unsigned long long seed = 0;  // scene seed: drop poses, random target, light variation, noise
+  std::filesystem::path cell_file;  // the cell it builds on (resolved path)
+  CellConfig cell;                  // that cell with the scenario's overrides
+  // Default: a key light over the robot's left shoulder that casts shadows, and a fill.
+  std::vector<LightConfig> lights{
+      LightConfig{},
+      LightConfig{{0.1, 0.5, 1.3}, {0.9, -0.5, -0.45}, 0.3, 0.0, false, false}};
+  LightVariationConfig light_variation;
+  std::vector<ObjectConfig> objects;
+  PlacementConfig placement;
+  PhysicsConfig physics;
+  std::string target = "random";  // an object name, or "random" (chosen by the seed)
+  ScoreConfig scoring;
+  CampaignConfig campaign;
+  ConfigSources sources;  // where every key was read (the cell file or the scenario)
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("name", name);
+    v("description", description);
+    v("seed", seed);
+    v("cell", cell_file);
+    v("rack", cell.rack);
+    v("robot", cell.robot);
+    v("camera", cell.camera);
+    v("gripper", cell.gripper);
+    v("pick", cell.pick);
+    v("safety", cell.safety);
+    v("lights", lights, Count{1, 8});
+    v("light_variation", light_variation);
+    v("objects", objects, Count{1});
+    v("placement", placement);
+    v("physics", physics);
+    v("target", target);
+    v("scoring", scoring);
+    v("campaign", campaign);
+  }
+
+  // "FILE:LINE: KEY" for a key path (the nearest enclosing key that has a line), in the file
+  // that set it (the scenario, or its cell file).
+  std::string Where(const std::string& key) const { return sources.Where(key, file); }
+};
+
+// Reads and validates a scenario file. Throws pb::InputError naming file, line and key. With
+// `cell`, that cell file is used instead of the scenario's own `cell:` (--cell); the
+// scenario's overrides still apply on top of it.
+Scenario LoadScenario(const std::filesystem::path& file, const std::filesystem::path& cell = {});
+// Same, from text; `file` is used in messages and to resolve relative paths.
+Scenario ParseScenario(const std::string& yaml_text, const std::filesystem::path& file,
+                       const std::filesystem::path& cell = {});
+
+}  // namespace pb
