@@ -182,11 +182,17 @@ std::string ExecProcess::ExitDescription() {
   std::string what = "closed its output";
   if (r == pid_) {
     pid_ = -1;
-    if (WIFEXITED(status)) what = "exited with status " + std::to_string(WEXITSTATUS(status));
+    // /bin/sh reports a command killed by signal S as its own exit status 128 + S.
+    if (WIFEXITED(status) && WEXITSTATUS(status) > 128 && WEXITSTATUS(status) < 128 + 65)
+      what = std::string("was killed by signal ") + std::to_string(WEXITSTATUS(status) - 128) + " (" +
+             strsignal(WEXITSTATUS(status) - 128) + "; the shell's exit status " +
+             std::to_string(WEXITSTATUS(status)) + ")";
+    else if (WIFEXITED(status)) what = "exited with status " + std::to_string(WEXITSTATUS(status));
     else if (WIFSIGNALED(status))
       what = std::string("was killed by signal ") + std::to_string(WTERMSIG(status)) + " (" +
              strsignal(WTERMSIG(status)) + ")";
   }
+  DrainStderr();  // it has ended: everything it wrote is in the pipe
   Kill();
   return what;
 }
