@@ -29,6 +29,7 @@ CommandRunner AddPickCommand(CLI::App& app);
 CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
+CommandRunner AddTrainAntipodalCommand(CLI::App& app);  // train-antipodal
 
 // --- shared by the commands ---
 

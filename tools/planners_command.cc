@@ -15,6 +15,8 @@ CommandRunner AddPlannersCommand(CLI::App& app) {
     for (const PlannerInfo& p : RegisteredPlanners())
       std::printf("  %-20s %s%s\n", p.name.c_str(), p.needs_truth ? "[needs truth: sim only] " : "",
                   p.description.c_str());
+    std::printf("  %-20s %s\n", "NAME+refine", "the shape-matching refine stage over a perception planner (Hong et al.)");
+    std::printf("  %-20s %s\n", "exec:COMMAND", "an external planner over stdin/stdout JSON lines (pipeline/perception/README.md)");
     std::printf("detectors (--detector, for gmm_handles): auto (truth_box with truth, else histogram)");
     for (const auto& d : DetectorNames()) std::printf(", %s%s", d.c_str(), d == "truth_box" ? " [needs truth]" : "");
     std::printf("\nbackends (--backend):");

@@ -170,6 +170,7 @@ std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scena
       else if (scene->ObjectsInBin().empty()) r.round_end = "clear";
       else if (r.outcome == "no_detection" || r.outcome == "no_grasp" || r.outcome == "unreachable")
         r.round_end = "no_grasp";
+      else if (r.outcome == "planner_error") r.round_end = "error";
       else if (failures_in_a_row >= 2) r.round_end = "two_failures";
       else if (k + 1 >= max_picks) r.round_end = "max_picks";
     }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "pipeline/core/truth.h"
+#include "pipeline/perception/depth_segmentation.h"
 #include "pipeline/perception/gmm.h"
 #include "pipeline/perception/histogram_detector.h"
 #include "pipeline/perception/planner.h"
@@ -47,6 +48,8 @@ void CheckPlannerName(const std::string& name, bool backend_has_truth);
 // Checks a detector name the same way ("auto" and the names of DetectorNames()).
 void CheckDetectorName(const std::string& name, bool backend_has_truth);
 
+// Besides the registered names: NAME+refine (the shape-matching refine stage, refine_stage.h)
+// over any perception planner, e.g. gmm_handles+refine.
 // Makes planner `name`. Throws InputError like CheckPlannerName, or naming a missing model.
 std::unique_ptr<GraspPlanner> MakePlanner(const std::string& name, const PlannerContext& context);
 
@@ -58,5 +61,11 @@ std::filesystem::path ShippedModelsDir();
 std::shared_ptr<const GmmModelSet> LoadGmmModels(const std::vector<std::filesystem::path>& dirs);
 // The same for the histogram detector's templates (*_histogram.json).
 std::shared_ptr<const HistogramDetectorModel> LoadHistogramModels(const std::vector<std::filesystem::path>& dirs);
+
+// The segment SVM of antipodal_segments: antipodal_svm.yaml of the first folder that has one
+// (empty: the shipped models/perception), loaded once per process and folder list. Throws
+// InputError when none has it.
+inline constexpr const char* kSegmentSvmFile = "antipodal_svm.yaml";
+std::shared_ptr<const SegmentClassifier> LoadSegmentSvm(const std::vector<std::filesystem::path>& dirs);
 
 }  // namespace pb

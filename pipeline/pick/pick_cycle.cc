@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "pipeline/core/check.h"
+#include "pipeline/perception/planner_error.h"
 #include "pipeline/pick/handle_feasibility.h"
 
 namespace pb {
@@ -69,7 +70,12 @@ PickCycleResult RunPickCycle(Arm& arm, Gripper& gripper, Camera& camera, GraspPl
 
   res.stage = "plan";
   w0 = WallSeconds();
-  res.plan = planner.Plan(res.frame, target, cell.gripper, rng);
+  try {
+    res.plan = planner.Plan(res.frame, target, cell.gripper, rng);
+  } catch (const PlannerError& e) {
+    res.perception_wall_s = WallSeconds() - w0;
+    return fail("planner_error", e.what());
+  }
   res.perception_wall_s = WallSeconds() - w0;
   if (!res.plan.target_detected) return fail("no_detection", res.plan.reason);
   if (res.plan.handles.empty()) return fail("no_grasp", res.plan.reason);
