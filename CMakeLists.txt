@@ -22,9 +22,35 @@ find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
-# Warnings are errors on our own targets only; third-party headers are SYSTEM.
+# The libFuzzer build (tools/fuzz): clang with -fsanitize=fuzzer, every target of ours built
+# with coverage instrumentation, AddressSanitizer and UndefinedBehaviorSanitizer; only the fuzz
+# targets are defined in tests/ then (tests/fuzz/fuzz.cmake). Off when clang's libFuzzer is
+# not there.
+option(PICKBENCH_FUZZ "Build the libFuzzer targets (needs clang and libclang-rt; see tools/fuzz)" OFF)
+if(PICKBENCH_FUZZ)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS "-fsanitize=fuzzer")
+  check_cxx_source_compiles("extern \"C\" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }"
+    PICKBENCH_HAVE_LIBFUZZER)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(NOT PICKBENCH_HAVE_LIBFUZZER)
+    message(WARNING "PICKBENCH_FUZZ: ${CMAKE_CXX_COMPILER} cannot link -fsanitize=fuzzer (use clang++ with "
+                    "libclang-rt-14-dev); the fuzz targets are off")
+    set(PICKBENCH_FUZZ OFF)
+  else()
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                        -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address,undefined)
+  endif()
+endif()
+
+# Warnings are errors on our own targets only; third-party headers are SYSTEM. (Not in the
+# clang fuzz build, whose warnings differ from the GCC build's.)
 function(pickbench_target_options target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror -Wno-deprecated-declarations)
+  if(PICKBENCH_FUZZ)
+    target_compile_options(${target} PRIVATE -Wno-error)
+  endif()
 endfunction()
 
 # PCL's imported include directories are plain variables; mark them SYSTEM.

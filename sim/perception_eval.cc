@@ -278,8 +278,8 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
   const GmmModelSet models = trainer.TrainAll();
   const auto gmm_out = options.gmm_out.empty() ? suite.gmm_model : options.gmm_out;
   const auto hist_out = options.histogram_out.empty() ? suite.histogram_model : options.histogram_out;
-  if (!gmm_out.parent_path().empty()) std::filesystem::create_directories(gmm_out.parent_path());
-  if (!hist_out.parent_path().empty()) std::filesystem::create_directories(hist_out.parent_path());
+  if (!gmm_out.parent_path().empty()) CreateDirectories(gmm_out.parent_path());
+  if (!hist_out.parent_path().empty()) CreateDirectories(hist_out.parent_path());
   models.Save(gmm_out);
   histograms.Save(hist_out);
   nlohmann::json report = {{"suite", suite.name}, {"frames_rendered", frames},
@@ -314,7 +314,8 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
     models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
   }
   std::vector<std::vector<PerceptionSample>> samples(options.use_gmm.size());
-  std::filesystem::create_directories(options.out_dir / "images");
+  PrepareOutputFolder(options.out_dir, "--out");
+  CreateDirectories(options.out_dir / "images");
   const GripperSpec gripper;
   int frames = 0, images = 0;
   const double t0 = WallSeconds();
@@ -389,8 +390,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                      {"detected", s.detected}, {"P", s.primitive_ok}, {"H", s.handle_ok},
                      {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3}});
   all["samples"] = raw;
-  std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
-  std::ofstream md(options.out_dir / "perception.md");
+  // Checked writes: a full disk is an IoError naming the file and the errno, not a cut report.
+  WriteFile(options.out_dir / "perception.json", all.dump(2) + "\n");
+  std::ostringstream md;
   md << "# Perception evaluation: " << suite.name << "\n\n"
      << "Detector `" << options.detector << "`, depth noise `" << suite.noise << "`, " << frames
      << " frames (" << suite.single_poses << " poses per object alone, " << suite.clutter_frames
@@ -398,6 +400,7 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         "valid against the truth (tool centre in the target, span below the opening, fingers "
         "clear of every object).\n\n"
      << PerceptionMarkdown(summaries);
+  WriteFile(options.out_dir / "perception.md", md.str());
   return summaries;
 }
 

@@ -22,6 +22,7 @@
 #include "pipeline/robot/ur10_kinematics.h"
 #include "pipeline/pick/cell_file.h"
 #include "sim/contact_material.h"
+#include "sim/mesh_file.h"
 
 namespace pb {
 
@@ -43,8 +44,8 @@ constexpr int kRobotContype = 1, kRobotConaffinity = 2 | 4;
 
 // MuJoCo's contact (nconmax) and constraint-row (njmax) buffers: a base for the robot and
 // the cell plus a share per object (see the <size> element below).
-constexpr int kNconmaxBase = 60, kNconmaxPerObject = 25;
-constexpr int kNjmaxBase = 300, kNjmaxPerObject = 150;
+constexpr int kNconmaxBase = 60, kNconmaxPerObject = 12;
+constexpr int kNjmaxBase = 250, kNjmaxPerObject = 50;
 
 std::atomic<int> g_warning_count{0};
 
@@ -149,15 +150,10 @@ struct LoadedMesh {
 // Reads an OBJ/STL/PLY through assimp, scales it, centres its box at the origin and writes
 // binary STL (what MuJoCo 2.2.2 reads) into memory.
 LoadedMesh ImportMesh(const ObjectConfig& o, const std::string& where) {
-  const aiScene* scene = aiImportFile(
-      o.mesh_file.string().c_str(),
-      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
-  if (!scene || !scene->mNumMeshes) {
-    const std::string why = aiGetErrorString();
-    if (scene) aiReleaseImport(scene);
-    throw InputError(where + ": cannot read mesh " + o.mesh_file.string() + ": " +
-                     (why.empty() ? "no triangles" : why));
-  }
+  // Read and validated (sim/mesh_file.h): a bad file is bad input, never a crash in assimp.
+  const MeshFile file = ReadMeshFile(
+      o.mesh_file, where, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
+  const aiScene* scene = file.scene();
   std::vector<Eigen::Vector3f> tri;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
@@ -170,7 +166,6 @@ LoadedMesh ImportMesh(const ObjectConfig& o, const std::string& where) {
       }
     }
   }
-  aiReleaseImport(scene);
   if (tri.size() < 12)
     throw InputError(where + ": mesh " + o.mesh_file.string() + " has fewer than 4 triangles");
   Eigen::Vector3f lo = tri[0], hi = tri[0];
@@ -223,6 +218,16 @@ XMLElement* RackBox(XMLElement* body, const std::string& name, const Eigen::Vect
               {"material", "rack_wood"}, {"friction", Num(rk.friction) + " 0.005 0.0001"},
               {"contype", std::to_string(kEnvContype)},
               {"conaffinity", std::to_string(kEnvConaffinity)}, {"group", "0"}});
+}
+
+// Where object i waits before it is placed (its qpos0): its own spot high above the floor
+// behind the robot, apart from every other object and above the bin floor's infinite plane.
+// All objects at one point made every pair a contact in the first mj_forward (n^2 / 2 of
+// them: from about 30 objects more than the contact buffer holds).
+Eigen::Vector3d ObjectParkingSpot(const SimScene& scene, std::size_t i) {
+  Eigen::Vector3d p = scene.X_WB() * Eigen::Vector3d(-3.0, -3.0 + 0.5 * static_cast<double>(i), 0.0);
+  p.z() = scene.bin().X_WN.translation().z() + 1.0;
+  return p;
 }
 
 }  // namespace
@@ -279,12 +284,15 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
       {{"timestep", Num(ph.timestep)}, {"integrator", ph.integrator}, {"cone", ph.cone},
        {"impratio", Num(ph.impratio)}, {"iterations", std::to_string(ph.iterations)},
        {"jacobian", "sparse"}, {"gravity", "0 0 -9.81"}});
-  // Contact and constraint buffers sized by the number of objects. mjData holds an
-  // njmax x njmax matrix, and every new mjData and every reset clears all of it: with a fixed
-  // 2000 that was 32 MB and 0.17 s per trial. Measured peaks (maxuse_con / maxuse_efc over
-  // settle and pick): 8 objects (clutter) 91 contacts / 549 rows, 9 (household) 120 / 723,
-  // 1 object 8 / 51; these sizes leave more than twice that. A full buffer would silently
-  // drop contacts, so SimState::Step treats one as an error.
+  // Contact and constraint buffers sized by the number of objects. MuJoCo 2.2.2's mjData holds
+  // dense njmax x njmax matrices (efc_AR and its column indices, 12 njmax^2 bytes), and every
+  // new mjData and every reset clears all of it: the buffer is resident whether used or not
+  // (150 rows per object made a 60-object bin 1.3 GB per worker). Measured peaks (maxuse_con /
+  // maxuse_efc over settle and pick, reliability_figures and the oracle): 1 object 15 / 55,
+  // 8 (clutter) 46 / 203, 9 (household) 51 / 213, 20 boxes 156 / 471, 20 cylinders 84 / 508,
+  // 60 mixed 262 / 1196; these sizes leave 2.5 to 5 times that (60 objects: 3250 rows,
+  // 127 MB). Scenario::objects is limited to kMaxObjects. A full buffer would silently drop
+  // contacts, so SimState::Step treats one as an error (the trial's sim_unstable).
   const int n_obj = static_cast<int>(sc.objects.size());
   Add(root, "size", {{"nconmax", std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj)},
                      {"njmax", std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj)}});
@@ -458,7 +466,7 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
         break;
       }
     }
-    XMLElement* body = Add(world, "body", {{"name", "obj_" + o.name}, {"pos", "0 0 -10"}});
+    XMLElement* body = Add(world, "body", {{"name", "obj_" + o.name}, {"pos", Vec(ObjectParkingSpot(*scene, i))}});
     Add(body, "freejoint", {{"name", "obj_" + o.name + "_joint"}});
     // Contact dimension (a contact takes the larger of its two geoms'; the pads' priority
     // makes theirs, 4, win on the fingers). Spheres, cylinders and meshes touch with one
@@ -512,6 +520,11 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   char error[1024] = "";
   scene->model_ = mj_loadXML("scene.xml", vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
+  if (!scene->model_ && std::strstr(error, "could not create mjData"))
+    throw InputError(sc.Where("objects") + ": MuJoCo cannot allocate the simulation buffers for " +
+                     std::to_string(n_obj) + " objects (nconmax " +
+                     std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj) + ", njmax " +
+                     std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj) + "): out of memory? (" + error + ")");
   if (!scene->model_)
     throw InputError(sc.file.string() + ": the assembled scene does not compile: " + error);
   const mjModel* m = scene->model_;

@@ -1,5 +1,11 @@
 include(GoogleTest)
 
+# The clang fuzz build (tools/fuzz) defines only the libFuzzer targets.
+if(PICKBENCH_FUZZ)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz.cmake)
+  return()
+endif()
+
 # Unit tests of pipeline/ (tests/pipeline/<module>/ mirrors pipeline/<module>/): pure
 # computation, seconds in all.
 file(GLOB_RECURSE PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*_test.cc)
@@ -20,7 +26,7 @@ gtest_discover_tests(sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
 # Command-line tests: run the built pickbench binary.
 file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
 if(TOOLS_TESTS)
-  add_executable(tools_tests ${TOOLS_TESTS} test_data.cc)
+  add_executable(tools_tests ${TOOLS_TESTS} drivers/process_util.cc test_data.cc)
   target_link_libraries(tools_tests PRIVATE pickbench_sim GTest::gtest_main)
   target_compile_definitions(tools_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
@@ -58,3 +64,16 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY
 add_executable(drivers_figures ${CMAKE_CURRENT_SOURCE_DIR}/drivers/figures/drivers_figures.cc)
 target_link_libraries(drivers_figures PRIVATE pickbench_drivers)
 pickbench_target_options(drivers_figures)
+
+# Figures for the README's reliability section (peak memory per object count); not a test.
+add_executable(reliability_figures ${CMAKE_CURRENT_SOURCE_DIR}/figures/reliability_figures.cc)
+target_link_libraries(reliability_figures PRIVATE pickbench_sim)
+pickbench_target_options(reliability_figures)
+
+# The kept fuzz cases (tests/data/fuzz/<target>/) replayed through the fuzz targets of
+# tests/fuzz/ in this build: part of the unit tests. The fuzzing itself is tools/fuzz.
+add_executable(fuzz_replay_tests fuzz/fuzz_replay_test.cc fuzz/fuzz_targets.cc test_data.cc)
+target_link_libraries(fuzz_replay_tests PRIVATE pickbench_sim pickbench_drivers assimp::assimp GTest::gtest_main)
+target_compile_definitions(fuzz_replay_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pickbench_target_options(fuzz_replay_tests)
+gtest_discover_tests(fuzz_replay_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <memory>
 
+#include "pipeline/core/file_io.h"
 #include "sim/perception_eval.h"
 
 namespace pb {
@@ -51,8 +52,7 @@ int RunEval(const EvalCommand& c) {
               : c.gmm == "off" ? std::vector<bool>{false}
                                : std::vector<bool>{true, false};
   const auto summaries = EvaluatePerception(suite, o);
-  std::ifstream md(c.out / "perception.md");
-  std::printf("%s", std::string(std::istreambuf_iterator<char>(md), {}).c_str());
+  std::printf("%s", ReadInputFile(c.out / "perception.md", "perception report").c_str());
   std::printf("wrote %s and %s\n", (c.out / "perception.json").string().c_str(),
               (c.out / "perception.md").string().c_str());
   return summaries.empty() ? 1 : 0;

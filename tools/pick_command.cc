@@ -62,7 +62,7 @@ int RunPick(const PickOptions& opt) {
   cfg.detector = opt.detector;
   cfg.box_file = opt.box_file;
   const std::uint64_t seed0 = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
-  CreateDirectories(opt.out);
+  PrepareOutputFolder(opt.out, "--out");
   std::unique_ptr<BackendInstance> instance = backend->Open(sc);
   int jsonl_fd = -1;
   const std::filesystem::path jsonl = opt.out / "trials.jsonl";

@@ -1,6 +1,4 @@
 // pickbench render: settle a scenario and write one RGB-D frame with its truth.
-#include <pcl/io/pcd_io.h>
-
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 
@@ -9,6 +7,7 @@
 #include "pipeline/core/file_io.h"
 #include "pipeline/core/frame_preview.h"
 #include "pipeline/core/image_io.h"
+#include "pipeline/core/pcd_file.h"
 #include "pipeline/core/point_cloud.h"
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
@@ -30,11 +29,13 @@ struct RenderOptions {
   std::filesystem::path out;
 };
 
+// Through the checked writer: PCL's own writer maps the file, and a full disk is a SIGBUS.
 void WritePcd(const std::filesystem::path& file, const pcl::PointCloud<pcl::PointXYZRGB>& cloud) {
-  if (pcl::io::savePCDFileBinary(file.string(), cloud) != 0) throw IoError(file.string() + ": cannot write the cloud");
+  WritePcdBinary(file, cloud);
 }
 
 int RunRender(const RenderOptions& opt) {
+  PrepareOutputFolder(opt.out, "--out");
   Scenario sc = LoadScenario(opt.scenario, CellOption(opt.cell));
   const std::uint64_t seed = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
@@ -55,7 +56,6 @@ int RunRender(const RenderOptions& opt) {
   ApplyDepthNoise(noise, KinectV1NoiseConfig{}, frame.intrinsics, frame.rgb, frame.depth, noise_rng);
 
   const auto& out = opt.out;
-  CreateDirectories(out);
   WriteRgbPng(out / "rgb.png", frame.rgb);
   WriteDepthPng16(out / "depth.png", frame.depth);
   cv::Mat mask8;

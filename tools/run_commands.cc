@@ -7,6 +7,7 @@
 #include "pipeline/campaign/campaign.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 #include "pipeline/results/results.h"
 #include "tools/commands.h"
 
@@ -22,6 +23,8 @@ struct RunOptions {
   std::filesystem::path box_file;
   std::optional<int> trials;
   int jobs = 0;
+  double trial_timeout = 0;
+  std::size_t worker_memory_mb = kDefaultWorkerMemoryMb;
   std::string seed;
   std::filesystem::path out = "out/run";
   bool resume = false;
@@ -32,7 +35,7 @@ struct RunOptions {
 void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
   SuccessThresholds t;
   if (std::filesystem::is_regular_file(out / "run.json")) {
-    const nlohmann::json j = nlohmann::json::parse(ReadInputFile(out / "run.json", "run.json"));
+    const nlohmann::json j = ParseJsonInput(ReadInputFile(out / "run.json", "run.json"), (out / "run.json").string());
     for (const auto& sc : j.at("scenarios"))
       if (!sc.at("min_success").is_null()) t.per_scenario[sc.at("name")] = sc.at("min_success").get<double>();
   }
@@ -76,6 +79,8 @@ int RunCampaignCommand(const RunOptions& opt) {
   c.planners = SplitComma(opt.planners);
   c.trials = opt.trials;
   c.jobs = opt.jobs;
+  c.trial_timeout = opt.trial_timeout;
+  c.worker_memory_mb = opt.worker_memory_mb;
   if (!opt.seed.empty()) c.seed = ParseSeedOption("--seed", opt.seed);
   c.out = opt.out;
   c.resume = opt.resume;
@@ -158,6 +163,14 @@ CommandRunner AddRunCommands(CLI::App& app) {
   r->add_option("--trials", run->trials, "trials per scenario and planner (default: the suite's)")
       ->check(CLI::Range(1, 1000000));
   r->add_option("--jobs", run->jobs, "worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
+  r->add_option("--trial-timeout", run->trial_timeout,
+                 "s of wall clock per trial (declutter: per round) before the watchdog kills its worker and "
+                 "records it as timeout (default: 2 x the scenario's simulated time budget, at least 60 s)")
+      ->check(CLI::Range(0.0, 1e6));
+  r->add_option("--worker-memory", run->worker_memory_mb,
+                 "MB each worker may allocate; a trial past it is recorded as error (default " +
+                     std::to_string(kDefaultWorkerMemoryMb) + ", 0: no limit)")
+      ->check(CLI::Range(static_cast<std::size_t>(0), static_cast<std::size_t>(1) << 20));
   r->add_option("--seed", run->seed, "base seed of the trial seeds (default: the suite's)");
   r->add_option("--out", run->out, "results folder (default: out/run)")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // tools/run passes a default

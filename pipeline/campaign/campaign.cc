@@ -23,9 +23,13 @@
 #include <thread>
 
 #include "pipeline/campaign/records.h"
+#include "pipeline/campaign/run_checks.h"
+#include "pipeline/campaign/worker_guard.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/clock.h"
 #include "pipeline/core/file_io.h"
+#include "pipeline/core/folder_lock.h"
+#include "pipeline/core/json_input.h"
 #include "pipeline/results/report_html.h"
 #include "pipeline/results/results.h"
 
@@ -64,6 +68,7 @@ struct PlanScenario {
   Scenario scenario;
   int trials = 0;
   std::optional<double> min_success;
+  TaskTimeLimit limit;  // the watchdog's, per task
 };
 
 // One unit of work: a plain trial or a whole declutter round.
@@ -94,6 +99,8 @@ Plan MakePlan(const CampaignOptions& opt) {
     throw InputError("--shard " + std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count) +
                      ": must be I/N with 1 <= I <= N");
   if (opt.trials && *opt.trials < 1) throw InputError("--trials must be >= 1, got " + std::to_string(*opt.trials));
+  if (!(opt.trial_timeout >= 0 && opt.trial_timeout < 1e7))
+    throw InputError("--trial-timeout must be >= 0 s (0: from the scenario), got " + std::to_string(opt.trial_timeout));
   if (opt.min_success && !(*opt.min_success >= 0 && *opt.min_success <= 1))
     throw InputError("--min-success must be in [0, 1], got " + std::to_string(*opt.min_success));
   Plan plan;
@@ -111,9 +118,9 @@ Plan MakePlan(const CampaignOptions& opt) {
       if (!suite_planners) suite_planners = suite.planners;
       for (const auto& e : suite.scenarios)
         add.push_back({e.file, Scenario{}, e.trials.value_or(suite.trials),
-                       e.min_success ? e.min_success : suite.min_success});
+                       e.min_success ? e.min_success : suite.min_success, TaskTimeLimit{}});
     } else {
-      add.push_back({in, Scenario{}, Suite{}.trials, std::nullopt});
+      add.push_back({in, Scenario{}, Suite{}.trials, std::nullopt, TaskTimeLimit{}});
     }
     for (auto& s : add) {
       // Only read and checked here: the scene is built in the workers, where a crash costs one
@@ -122,6 +129,7 @@ Plan MakePlan(const CampaignOptions& opt) {
       if (!names.insert(s.scenario.name).second)
         throw InputError(s.file.string() + ": a scenario named '" + s.scenario.name +
                          "' is already in this run (scenario names must be unique)");
+      s.limit = TaskTimeLimitFor(s.scenario, TrialConfigFor(s.scenario).pick, opt.trial_timeout);
       if (opt.trials) s.trials = *opt.trials;
       if (opt.min_success) s.min_success = opt.min_success;
       plan.scenarios.push_back(std::move(s));
@@ -182,8 +190,10 @@ RecordContext ContextOf(const PlanScenario& ps, const std::string& planner, bool
   return c;
 }
 
-// A task that ended without a trial result (the worker died or threw).
-nlohmann::json ErrorRecord(const Plan& plan, const Task& task, const std::string& message, const Backend& backend) {
+// A task that ended without a trial result: `error` (the worker died or threw) or `timeout`
+// (the watchdog killed it).
+nlohmann::json ErrorRecord(const Plan& plan, const Task& task, const std::string& message, const Backend& backend,
+                           const std::string& outcome = "error") {
   const PlanScenario& ps = plan.scenarios[task.scenario];
   const Scenario& sc = ps.scenario;
   TrialResult r;
@@ -194,8 +204,8 @@ nlohmann::json ErrorRecord(const Plan& plan, const Task& task, const std::string
   r.backend = backend.name();
   r.objects_presented = r.objects_in_bin = static_cast<int>(sc.objects.size());
   r.target_shape = "unknown";
-  r.outcome = "error";
-  r.stage = "";
+  r.outcome = outcome;
+  r.stage = outcome == "timeout" ? "watchdog" : "";
   r.message = message;
   if (sc.campaign.declutter) r.round_end = "error";
   return MakeTrialRecord(r, ContextOf(ps, r.planner, true, std::nullopt, backend));
@@ -282,6 +292,12 @@ bool SendMessage(int fd, char type, const std::string& payload) {
   // that oversubscribes the machine. One thread per worker, unless the user set it. (Also
   // keeps rendering the same for any --jobs.)
   setenv("LP_NUM_THREADS", "1", 0);
+  if (opt.worker_memory_mb > 0) {  // worker_guard.h: a runaway trial fails its allocation
+    const rlim_t bytes = static_cast<rlim_t>(opt.worker_memory_mb) << 20;
+    const rlimit limit{bytes, bytes};
+    if (setrlimit(RLIMIT_DATA, &limit) != 0)
+      std::fprintf(stderr, "warning: worker %d: cannot set its memory limit: %s\n", getpid(), std::strerror(errno));
+  }
   TaskRunner runner{plan, opt, nullptr, -1};
   int code = 0;
   while (true) {
@@ -307,6 +323,12 @@ bool SendMessage(int fd, char type, const std::string& payload) {
     } catch (const IoError& e) {
       type = 'E';  // the results cannot be written: the run stops (exit 1)
       payload = e.what();
+    } catch (const std::bad_alloc&) {
+      payload = nlohmann::json::array({ErrorRecord(plan, task,
+                                                   "out of memory: the trial needed more than the worker's limit of " +
+                                                       std::to_string(opt.worker_memory_mb) + " MB (--worker-memory)",
+                                                   *opt.backend)})
+                    .dump();
     } catch (const std::exception& e) {
       payload = nlohmann::json::array({ErrorRecord(plan, task, std::string("internal error: ") + e.what(), *opt.backend)}).dump();
     }
@@ -323,6 +345,7 @@ struct Worker {
   pid_t pid = -1;
   int task_fd = -1, result_fd = -1;
   int task = -1;  // index into plan.tasks being run, -1 when idle
+  double started = 0, deadline = 0;  // wall clock: when the task was handed out, the watchdog's limit
   std::string buffer;
   bool alive() const { return pid > 0; }
 };
@@ -410,15 +433,39 @@ std::map<TaskKey, std::vector<nlohmann::json>> CompleteTasks(const std::vector<n
   return by_task;
 }
 
+// Tasks with an `error` record (the worker died, or an internal error) are run again by
+// --resume: they have no result to keep.
+void DropErrorTasks(std::map<TaskKey, std::vector<nlohmann::json>>& tasks) {
+  std::erase_if(tasks, [](const auto& task) {
+    for (const auto& r : task.second)
+      if (r.value("outcome", "") == "error") return true;
+    return false;
+  });
+}
+
+// Copies a record's image from a shard's folder into the merged one; both paths confined to
+// their folders (run_checks.h). A missing image is skipped, as it is in the shard.
+void CopyTrialImage(const std::filesystem::path& from_dir, const std::filesystem::path& to_dir, const std::string& image) {
+  const std::filesystem::path from = ConfinedPath(from_dir, image, (from_dir / "trials.jsonl").string());
+  const std::filesystem::path to = ConfinedPath(to_dir, image, (from_dir / "trials.jsonl").string());
+  if (InputFileProblem(from) == "no such file") return;
+  const std::string bytes = ReadInputFile(from, "trial image");
+  CreateDirectories(to.parent_path());
+  WriteFileAtomically(to, bytes, false);
+}
+
 nlohmann::json ReadRunJson(const std::filesystem::path& dir) {
   const auto file = dir / "run.json";
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot read (not a pickbench run folder?)");
+  if (const std::string problem = InputFileProblem(file); !problem.empty())
+    throw InputError(file.string() + ": " + problem + " (not a pickbench run folder?)");
+  nlohmann::json j;
   try {
-    return nlohmann::json::parse(in);
+    j = ParseJsonInput(ReadInputFile(file, "run.json"), file.string());
   } catch (const nlohmann::json::exception& e) {
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
+  CheckRunJson(j, file);
+  return j;
 }
 
 SuccessThresholds ThresholdsOf(const nlohmann::json& identity) {
@@ -467,6 +514,7 @@ class Progress {
     tty_ = enabled && isatty(fileno(stderr));
     t0_ = WallSeconds();
   }
+  bool tty() const { return tty_; }
   void Task(const std::vector<nlohmann::json>& records) {
     ++done_;
     ++run_;
@@ -525,8 +573,10 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
   std::map<TaskKey, std::vector<nlohmann::json>> done;
   const std::filesystem::path jsonl = opt.out / "trials.jsonl";
   int jsonl_fd = -1;
+  std::optional<FolderLock> lock;  // no second run writes into a live one
   if (!opt.out.empty()) {
-    CreateDirectories(opt.out);
+    PrepareOutputFolder(opt.out, "--out");
+    lock.emplace(opt.out);
     const bool exists = std::filesystem::exists(jsonl);
     if (exists && !opt.resume)
       throw InputError(jsonl.string() + " exists: continue that run with --resume, or choose a fresh --out");
@@ -539,7 +589,9 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
         throw InputError(opt.out.string() + " holds a different run (run.json: " + before.dump() +
                          "); --resume needs the same suites, planners, trials, seed, thresholds and shard");
       const JsonlRead read = ReadTrialsJsonl(jsonl, true);
+      CheckRecordsAgainstRun(read.records, read.line_numbers, jsonl, run_json);
       done = CompleteTasks(read.records, jsonl);
+      DropErrorTasks(done);  // a worker that died is tried again
       std::set<TaskKey> planned;
       std::map<TaskKey, std::uint64_t> seeds;
       for (const Task& t : plan.tasks) {
@@ -608,8 +660,37 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
       }
       const std::int32_t index = todo[next++];
       w.task = index;
+      w.started = WallSeconds();
+      w.deadline = w.started + plan.scenarios[plan.tasks[index].scenario].limit.wall_s;
       if (!WriteAll(w.task_fd, &index, 4)) {}  // a dead worker is found when its pipe ends
     };
+    // A task whose worker is gone gets its record, and a new worker goes on with the rest.
+    auto lost = [&](int task, const std::string& outcome, const std::string& message) {
+      const Task& t = plan.tasks[task];
+      // Named on stderr whatever the progress display: the one trial this fault cost.
+      std::fprintf(stderr, "%strial %d of '%s' / '%s' (seed %llu): %s: %s\n", progress.tty() ? "\n" : "", t.trial,
+                   plan.scenarios[t.scenario].scenario.name.c_str(), plan.planners[t.planner].c_str(),
+                   static_cast<unsigned long long>(t.seed), outcome.c_str(), message.c_str());
+      const std::vector<nlohmann::json> recs{ErrorRecord(plan, t, message, *opt.backend, outcome)};
+      if (jsonl_fd >= 0) AppendLines(jsonl_fd, recs, jsonl);
+      progress.Task(recs);
+      ++out.trials_run;
+      records.insert(records.end(), recs.begin(), recs.end());
+      if (next < todo.size()) {
+        workers.push_back(SpawnWorker(plan, opt, workers));
+        assign(workers.back());
+      }
+    };
+    // Workers forked from a process that renders can hang in llvmpipe (worker_guard.h): said
+    // once here, and in the message of every such worker's timeout.
+    const std::string hazard = ForkHazard();
+    if (!hazard.empty())
+      std::fprintf(stderr,
+                   "warning: %s; workers forked from it can hang in their first texture upload "
+                   "(mjr_uploadTexture), and the watchdog then records their trials as timeout. Run the "
+                   "campaign before anything renders in this process, or set LP_NUM_THREADS=0 before the "
+                   "first render.\n",
+                   hazard.c_str());
     try {
       for (int j = 0; j < jobs; ++j) workers.push_back(SpawnWorker(plan, opt, workers));
       for (Worker& w : workers) assign(w);
@@ -619,7 +700,14 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
         for (Worker& w : workers)
           if (w.alive()) fds.push_back({w.result_fd, POLLIN, 0}), by_fd.push_back(&w);
         if (fds.empty()) break;
-        if (poll(fds.data(), fds.size(), -1) < 0) {
+        // Wake up for the earliest watchdog deadline of a busy worker.
+        int timeout_ms = -1;
+        for (const Worker& w : workers)
+          if (w.alive() && w.task >= 0) {
+            const double ms = std::clamp((w.deadline - WallSeconds()) * 1000.0 + 1.0, 0.0, 3.6e6);
+            timeout_ms = timeout_ms < 0 ? static_cast<int>(ms) : std::min(timeout_ms, static_cast<int>(ms));
+          }
+        if (poll(fds.data(), fds.size(), timeout_ms) < 0) {
           if (errno == EINTR) continue;
           PB_CHECK(false, "poll: " << std::strerror(errno));
         }
@@ -655,22 +743,38 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
             continue;
           }
           // The worker's pipe ended: it finished, or it died during a task.
-          const int lost = w.task;
+          const int task = w.task;
           const int status = reap(w);
-          if (lost >= 0 && !input_error && !io_error) {
+          if (task >= 0 && !input_error && !io_error) {
             const std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
                                                               strsignal(WTERMSIG(status)) + ")"
                                                         : "exited with status " + std::to_string(WEXITSTATUS(status));
-            const std::vector<nlohmann::json> recs{ErrorRecord(plan, plan.tasks[lost], "worker process " + why, *opt.backend)};
-            if (jsonl_fd >= 0) AppendLines(jsonl_fd, recs, jsonl);
-            progress.Task(recs);
-            ++out.trials_run;
-            records.insert(records.end(), recs.begin(), recs.end());
-            if (next < todo.size()) {
-              workers.push_back(SpawnWorker(plan, opt, workers));
-              assign(workers.back());
-            }
+            lost(task, "error", "worker process " + why);
           }
+        }
+        // The watchdog: a worker past its task's limit (stopped, deadlocked, looping) is killed.
+        for (std::size_t i = 0; i < workers.size(); ++i) {
+          Worker& w = workers[i];
+          if (!w.alive() || w.task < 0 || WallSeconds() < w.deadline) continue;
+          const int task = w.task;
+          const double ran = WallSeconds() - w.started;
+          kill(w.pid, SIGKILL);
+          reap(w);
+          const TaskTimeLimit& limit = plan.scenarios[plan.tasks[task].scenario].limit;
+          char why[320];
+          if (opt.trial_timeout > 0)
+            std::snprintf(why, sizeof why, "the watchdog killed the worker after %.1f s of wall clock (--trial-timeout %.1f s)",
+                          ran, limit.wall_s);
+          else
+            std::snprintf(why, sizeof why,
+                          "the watchdog killed the worker after %.1f s of wall clock (limit %.0f s: %g x the "
+                          "scenario's simulated time budget of %.0f s, at least %.0f s)",
+                          ran, limit.wall_s, kWatchdogFactor, limit.sim_budget_s, kWatchdogFloor);
+          std::string message = why;
+          if (!hazard.empty())
+            message += "; the worker was forked from a process with " + hazard.substr(hazard.find("has ") + 4) +
+                       ", which can hang it in mjr_uploadTexture";
+          if (!input_error && !io_error) lost(task, "timeout", message);
         }
       }
     } catch (...) {
@@ -711,7 +815,8 @@ CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs, c
   for (const auto& dir : dirs) {
     if (std::filesystem::equivalent(dir, out, ec))
       throw InputError("merge: --out " + out.string() + " is one of the folders merged");
-    nlohmann::json id = ReadRunJson(dir);
+    const nlohmann::json run = ReadRunJson(dir);
+    nlohmann::json id = run;
     for (const char* k : {"shard", "pickbench_version", "mujoco_version"}) id.erase(k);
     if (!identity) identity = id;
     else if (*identity != id)
@@ -719,6 +824,7 @@ CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs, c
                        (dirs.front() / "run.json").string() + " (suites, planners, trials, seed or thresholds differ)");
     const auto file = dir / "trials.jsonl";
     const JsonlRead read = ReadTrialsJsonl(file, false);
+    CheckRecordsAgainstRun(read.records, read.line_numbers, file, run);
     for (auto& [key, recs] : CompleteTasks(read.records, file)) {
       if (tasks.count(key))
         throw InputError("merge: trial " + std::to_string(key.trial) + " of '" + key.scenario + "' / '" + key.planner +
@@ -731,19 +837,13 @@ CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs, c
   if (static_cast<int>(tasks.size()) != expected)
     throw InputError("merge: the folders hold " + std::to_string(tasks.size()) + " of the run's " +
                      std::to_string(expected) + " trials (a shard missing or unfinished? finish it with --resume)");
-  CreateDirectories(out);
+  PrepareOutputFolder(out, "merge --out");
+  const FolderLock lock(out);
   std::vector<nlohmann::json> records;
   for (const auto& [key, recs] : tasks)
     for (const auto& r : recs) {
       records.push_back(r);
-      if (r.contains("image") && r["image"].is_string()) {
-        const auto from = source[key] / r["image"].get<std::string>();
-        const auto to = out / r["image"].get<std::string>();
-        if (std::filesystem::exists(from)) {
-          CreateDirectories(to.parent_path());
-          std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
-        }
-      }
+      if (r.contains("image") && r["image"].is_string()) CopyTrialImage(source[key], out, r["image"].get<std::string>());
     }
   SortCanonical(records, *identity);
   WriteFileAtomically(out / "trials.jsonl", JsonlText(records));

@@ -24,6 +24,7 @@
 #include "pipeline/campaign/backend.h"
 #include "pipeline/campaign/suite.h"
 #include "pipeline/campaign/trial.h"
+#include "pipeline/campaign/worker_guard.h"
 
 namespace pb {
 
@@ -46,6 +47,13 @@ struct CampaignOptions {
   std::optional<std::uint64_t> seed;    // base seed, overrides the first suite's (default 1)
   std::optional<double> min_success;    // 0-1, overrides every threshold of the suites
   int jobs = 0;                         // worker processes; 0: the number of cores
+  // s of wall clock a worker may spend on one task (a trial or a declutter round) before the
+  // watchdog kills it and records the task as `timeout`; 0: from each scenario's simulated time
+  // budget (pipeline/campaign/worker_guard.h).
+  double trial_timeout = 0;
+  // MB of memory (RLIMIT_DATA: heap and private mappings) each worker may allocate; past it an
+  // allocation fails and the task is recorded as `error` naming the limit. 0: no limit.
+  std::size_t worker_memory_mb = kDefaultWorkerMemoryMb;
   // Where the results go (trials.jsonl, trials/ images, run.json, summary.*, junit.xml,
   // report.html). Empty: nothing is written, the records are only returned.
   std::filesystem::path out;

@@ -49,9 +49,10 @@ void ObjectConfig::Validate(const ConfigCheck& c) const {
       break;
     case Shape::kMesh: {
       require("mesh"), forbid("size"), forbid("radius"), forbid("height");
-      std::error_code ec;
-      c.Require(std::filesystem::is_regular_file(mesh_file, ec), "mesh",
-                "mesh file not found: " + mesh_file.string());
+      const std::string problem = InputFileProblem(mesh_file);
+      c.Require(problem.empty(), "mesh",
+                problem == "no such file" ? "mesh file not found: " + mesh_file.string()
+                                          : "mesh file " + mesh_file.string() + ": " + problem);
       std::string lower;
       for (char ch : mesh_file.extension().string())
         lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));

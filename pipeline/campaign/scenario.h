@@ -196,6 +196,13 @@ struct CampaignConfig {
   }
 };
 
+// The most objects a scenario may hold. The simulator's constraint buffers grow with the square
+// of the object count (MuJoCo 2.2.2 allocates njmax x njmax, see sim/scene.cc): 100 objects
+// need about 330 MB of them per worker, on top of the ~200 MB a worker takes anyway, and a
+// 0.4 m bin holds no more small objects than that. (About 1000 textured objects would also
+// pass MuJoCo's renderer's texture limit.)
+inline constexpr std::size_t kMaxObjects = 100;
+
 struct Scenario {
   std::filesystem::path file;  // where it was read from (for errors and mesh paths)
   std::string name;            // default: the file's stem
@@ -231,7 +238,7 @@ struct Scenario {
     v("safety", cell.safety);
     v("lights", lights, Count{1, 8});
     v("light_variation", light_variation);
-    v("objects", objects, Count{1});
+    v("objects", objects, Count{1, kMaxObjects});
     v("placement", placement);
     v("physics", physics);
     v("target", target);

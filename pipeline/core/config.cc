@@ -59,8 +59,15 @@ bool KnownTag(const std::string& tag) {
   return known.count(tag) > 0;
 }
 
-void CheckNode(const YAML::Node& node, const std::filesystem::path& file, int depth) {
+// Nodes visited, aliases counted each time they are used: bounds the work an alias bomb ("a
+// billion laughs": lists of aliases of lists of aliases) makes a reader do.
+constexpr long kMaxYamlNodes = 2'000'000;
+
+void CheckNode(const YAML::Node& node, const std::filesystem::path& file, int depth, long& visited) {
   if (depth > 64) FailAt(file, node.Mark(), "YAML nested more than 64 levels deep");
+  if (++visited > kMaxYamlNodes)
+    FailAt(file, node.Mark(), "more than " + std::to_string(kMaxYamlNodes) +
+                                  " YAML nodes (with aliases expanded): not a config file");
   if (!KnownTag(node.Tag())) FailAt(file, node.Mark(), "unknown YAML tag '" + node.Tag() + "'");
   if (node.IsMap()) {
     std::set<std::string> seen;
@@ -69,10 +76,10 @@ void CheckNode(const YAML::Node& node, const std::filesystem::path& file, int de
         FailAt(file, it->first.Mark(), "a mapping key must be a plain name, not a list or mapping");
       if (!seen.insert(it->first.Scalar()).second)
         FailAt(file, it->first.Mark(), "duplicate key '" + it->first.Scalar() + "'");
-      CheckNode(it->second, file, depth + 1);
+      CheckNode(it->second, file, depth + 1, visited);
     }
   } else if (node.IsSequence()) {
-    for (const auto& e : node) CheckNode(e, file, depth + 1);
+    for (const auto& e : node) CheckNode(e, file, depth + 1, visited);
   }
 }
 
@@ -87,8 +94,24 @@ YAML::Node ParseYamlText(const std::string& yaml_text, const std::filesystem::pa
   }
   if (docs.size() > 1)
     FailAt(file, docs[1].Mark(), "a second YAML document ('---'): a config file holds one");
+  // yaml-cpp ends a quoted scalar that is still open at the end of the file when a line break
+  // comes before the end ('name: "abc' and a newline reads as "abc "); without the trailing
+  // line breaks it reports the unterminated quote, so parse that once more when it matters.
+  if (const std::size_t end = yaml_text.find_last_not_of(" \t\r\n");
+      end != std::string::npos && end + 1 < yaml_text.size() &&
+      yaml_text.find_first_of("\"'") != std::string::npos) {
+    try {
+      YAML::LoadAll(yaml_text.substr(0, end + 1));
+    } catch (const YAML::Exception& e) {
+      FailAt(file, e.mark,
+             e.msg.find("EOF in scalar") != std::string::npos
+                 ? "YAML syntax error: a quoted string is not closed before the end of the file"
+                 : "YAML syntax error: " + e.msg);
+    }
+  }
   if (docs.empty()) return YAML::Node();
-  CheckNode(docs[0], file, 0);
+  long visited = 0;
+  CheckNode(docs[0], file, 0, visited);
   return docs[0];
 }
 

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <climits>
 #include <cerrno>
 #include <cstring>
 
@@ -29,7 +30,29 @@ bool WriteAll(int fd, const char* p, std::size_t n) {
   return true;
 }
 
+const char* FileKind(mode_t mode) {
+  return S_ISREG(mode)    ? "a regular file"
+         : S_ISDIR(mode)  ? "a folder"
+         : S_ISFIFO(mode) ? "a FIFO"
+         : S_ISCHR(mode)  ? "a character device"
+         : S_ISBLK(mode)  ? "a block device"
+         : S_ISSOCK(mode) ? "a socket"
+                          : "not a regular file or folder";
+}
+
 }  // namespace
+
+std::string InputFileProblem(const std::filesystem::path& file) {
+  if (file.empty()) return "no file name given";
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0) {
+    const int e = errno;
+    if (e == ENOENT || e == ENOTDIR) return "no such file";
+    return std::string("cannot open: ") + std::strerror(e);
+  }
+  if (!S_ISREG(st.st_mode)) return std::string("is ") + FileKind(st.st_mode) + ", expected a regular file";
+  return "";
+}
 
 std::string ReadInputFile(const std::filesystem::path& file, const std::string& what,
                           std::size_t max_bytes) {
@@ -50,13 +73,7 @@ std::string ReadInputFile(const std::filesystem::path& file, const std::string& 
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
-    const char* kind = S_ISDIR(st.st_mode)    ? "a folder"
-                       : S_ISFIFO(st.st_mode) ? "a FIFO"
-                       : S_ISCHR(st.st_mode)  ? "a character device"
-                       : S_ISBLK(st.st_mode)  ? "a block device"
-                       : S_ISSOCK(st.st_mode) ? "a socket"
-                                              : "not a regular file";
-    throw InputError(name + ": " + what + ": is " + kind + ", expected a regular file");
+    throw InputError(name + ": " + what + ": is " + FileKind(st.st_mode) + ", expected a regular file");
   }
   if (static_cast<std::size_t>(st.st_size) > max_bytes) {
     ::close(fd);
@@ -129,6 +146,23 @@ void CreateDirectories(const std::filesystem::path& dir) {
     throw IoError(dir.string() + ": cannot create the folder: a file of that name is in the way");
 }
 
+void PrepareOutputFolder(const std::filesystem::path& dir, const std::string& option) {
+  const std::string name = dir.string();
+  if (name.empty()) throw InputError(option + ": an empty folder name");
+  if (name.size() >= PATH_MAX)
+    throw InputError(option + " " + name.substr(0, 60) + "...: the path has " + std::to_string(name.size()) +
+                     " characters, more than the system's limit of " + std::to_string(PATH_MAX - 1));
+  for (const auto& part : dir)
+    if (part.string().size() > NAME_MAX)
+      throw InputError(option + " " + name.substr(0, 60) + "...: a folder name of " +
+                       std::to_string(part.string().size()) + " characters, more than the limit of " +
+                       std::to_string(NAME_MAX));
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) == 0 && !S_ISDIR(st.st_mode))
+    throw InputError(option + " " + name + ": is " + FileKind(st.st_mode) + ", expected a folder");
+  CreateDirectories(dir);
+}
+
 void WriteFile(const std::filesystem::path& file, std::string_view data, bool sync) {
   const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw IoError(file.string() + ": cannot write: " + Errno());
@@ -158,8 +192,14 @@ void WriteFileAtomically(const std::filesystem::path& file, std::string_view dat
 }
 
 void AppendAndSync(int fd, const std::filesystem::path& file, std::string_view data) {
-  if (!WriteAll(fd, data.data(), data.size()) || ::fsync(fd) != 0)
-    throw IoError(file.string() + ": cannot append: " + Errno());
+  // Where the file ended: a write that fails part-way (a full disk) is cut back to it, so the
+  // file holds whole records only.
+  const off_t end = ::lseek(fd, 0, SEEK_END);
+  if (!WriteAll(fd, data.data(), data.size()) || ::fsync(fd) != 0) {
+    const std::string err = Errno();
+    if (end >= 0 && ::ftruncate(fd, end) == 0) ::fsync(fd);
+    throw IoError(file.string() + ": cannot append: " + err);
+  }
 }
 
 }  // namespace pb

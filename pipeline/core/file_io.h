@@ -20,6 +20,12 @@ inline constexpr std::size_t kMaxInputBytes = 512u << 20;   // 512 MiB: meshes, 
 std::string ReadInputFile(const std::filesystem::path& file, const std::string& what,
                           std::size_t max_bytes = kMaxInputBytes);
 
+// Why `file` cannot be used as an input file, or "" when it is a regular file: "no such file",
+// "is a folder, expected a regular file", "cannot open: Too many levels of symbolic links",
+// "cannot open: File name too long", ... (stat() follows symbolic links). For checks that come
+// before the file is read (a mesh named in a scenario), so that the message names the key.
+std::string InputFileProblem(const std::filesystem::path& file);
+
 // ReadInputFile for configuration text: also rejects invalid UTF-8 and NUL bytes, naming the line.
 std::string ReadConfigFile(const std::filesystem::path& file, const std::string& what,
                            std::size_t max_bytes = kMaxConfigBytes);
@@ -31,6 +37,12 @@ int FirstInvalidUtf8Line(std::string_view text);
 // (a regular file in the way, a read-only file system, a path too long).
 void CreateDirectories(const std::filesystem::path& dir);
 
+// Checks and creates an output folder given as `option` (e.g. "--out"): an empty name, a path
+// longer than PATH_MAX (or a name longer than NAME_MAX), or something that is not a folder
+// (a regular file, /dev/null) is an InputError "OPTION DIR: problem"; a folder that cannot be
+// created (a read-only file system, no permission, a full disk) an IoError naming the errno.
+void PrepareOutputFolder(const std::filesystem::path& dir, const std::string& option);
+
 // Writes `data` to `file` (created or truncated), checking every write and the close; with
 // `sync`, fsync()s it before returning. Throws IoError "FILE: cannot write: <errno text>".
 void WriteFile(const std::filesystem::path& file, std::string_view data, bool sync = false);
@@ -41,7 +53,8 @@ void WriteFile(const std::filesystem::path& file, std::string_view data, bool sy
 void WriteFileAtomically(const std::filesystem::path& file, std::string_view data, bool sync = true);
 
 // Appends `data` to the open descriptor `fd` (of `file`, for messages) with one checked write
-// loop and an fsync. Throws IoError naming the file and the errno.
+// loop and an fsync. Throws IoError naming the file and the errno, after cutting a partial
+// write back (the file keeps whole records only).
 void AppendAndSync(int fd, const std::filesystem::path& file, std::string_view data);
 
 }  // namespace pb

@@ -4,6 +4,7 @@
 
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 
 namespace pb {
 
@@ -11,7 +12,7 @@ DetectResult BoxFileDetector::Detect(const RgbdFrame& frame, const std::string& 
   const std::string where = file_.string();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ReadInputFile(file_, "box file", kMaxConfigBytes));
+    j = ParseJsonInput(ReadInputFile(file_, "box file", kMaxConfigBytes), where);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(where + ": not valid JSON: " + e.what());
   }

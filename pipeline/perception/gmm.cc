@@ -12,6 +12,8 @@
 #include <opencv2/ml.hpp>
 
 #include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 
 namespace pb {
 namespace {
@@ -400,18 +402,15 @@ void GmmModelSet::Save(const std::filesystem::path& path) const {
                   {"background", MixtureToJson(m.background)}};
   }
   j["objects"] = objs;
-  std::ofstream out(path);
-  if (!out) throw InputError(path.string() + ": cannot write the gmm model file");
-  out << j.dump(1) << "\n";
-  if (!out) throw InputError(path.string() + ": writing the gmm model file failed");
+  WriteFileAtomically(path, j.dump(1) + "\n");  // checked: IoError naming the path and the errno
 }
 
 GmmModelSet GmmModelSet::Load(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open the gmm model file");
+  // A regular file within the size limit (a FIFO or /dev/zero is refused at once).
+  const std::string text = ReadInputFile(path, "gmm model file");
   json j;
   try {
-    j = json::parse(in);
+    j = ParseJsonInput(text, path.string());
   } catch (const json::parse_error& e) {
     throw InputError(path.string() + ": not valid JSON: " + e.what());
   }

@@ -15,6 +15,8 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 
 namespace pb {
 namespace {
@@ -258,10 +260,7 @@ void HistogramDetectorModel::Save(const std::filesystem::path& path) const {
     objs[name] = {{"examples", e.examples}, {"histogram", v}};
   }
   j["objects"] = objs;
-  std::ofstream out(path);
-  if (!out) throw InputError(path.string() + ": cannot write the histogram model file");
-  out << j.dump(1) << "\n";
-  if (!out) throw InputError(path.string() + ": writing the histogram model file failed");
+  WriteFileAtomically(path, j.dump(1) + "\n");  // checked: IoError naming the path and the errno
 }
 
 void HistogramDetectorModel::Merge(const HistogramDetectorModel& other) {
@@ -274,11 +273,11 @@ void HistogramDetectorModel::Merge(const HistogramDetectorModel& other) {
 }
 
 HistogramDetectorModel HistogramDetectorModel::Load(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open the histogram model file");
+  // A regular file within the size limit (a FIFO or /dev/zero is refused at once).
+  const std::string text = ReadInputFile(path, "histogram model file");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = ParseJsonInput(text, path.string());
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path.string() + ": not valid JSON: " + e.what());
   }

@@ -10,6 +10,8 @@
 #include <tuple>
 
 #include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 
 namespace pb {
 
@@ -142,12 +144,11 @@ std::string OutcomeList(const std::map<std::string, int>& outcomes, bool failure
 // ---- Reading ----
 
 JsonlRead ReadTrialsJsonl(const std::filesystem::path& file, bool tolerate_torn_last_line) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open (missing or unreadable)");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
-  if (in.bad()) throw InputError(file.string() + ": read failed");
+  // A regular file within the size limit (never a FIFO or a device, pipeline/core/file_io.h).
+  return ParseTrialsJsonl(ReadInputFile(file, "trial records"), file, tolerate_torn_last_line);
+}
+
+JsonlRead ParseTrialsJsonl(const std::string& text, const std::filesystem::path& file, bool tolerate_torn_last_line) {
 
   JsonlRead out;
   std::size_t pos = 0;
@@ -167,13 +168,15 @@ JsonlRead ReadTrialsJsonl(const std::filesystem::path& file, bool tolerate_torn_
     }
     nlohmann::json j;
     std::string parse_error;
+    bool syntax = false;  // not JSON at all (a torn write), rather than a duplicate key or too deep
     try {
-      j = nlohmann::json::parse(content);
-    } catch (const nlohmann::json::parse_error& e) {
+      j = ParseJsonInput(content, where, false);
+    } catch (const InputError& e) {
       parse_error = e.what();
+      syntax = parse_error.find("parse error") != std::string::npos;
     }
     if (!parse_error.empty()) {
-      if (!has_newline) {
+      if (!has_newline && syntax) {
         if (tolerate_torn_last_line) {
           out.dropped_torn_last_line = true;
           break;
@@ -181,7 +184,7 @@ JsonlRead ReadTrialsJsonl(const std::filesystem::path& file, bool tolerate_torn_
         throw InputError(where + ": torn last line (not valid JSON and no newline at the end: "
                                  "the run was interrupted while writing it)");
       }
-      throw InputError(where + ": not valid JSON: " + parse_error);
+      throw InputError(parse_error);
     }
     if (!j.is_object()) throw InputError(where + ": expected a JSON object, got " + TypeName(j));
     out.records.push_back(std::move(j));
@@ -825,12 +828,10 @@ std::string JUnitXml(const Summary& s) {
 
 // ---- Files ----
 
+// Checked and atomic: a full disk is an IoError naming the path and the errno, and a reader
+// never sees a torn report.
 void WriteTextFile(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(file.string() + ": cannot open for writing");
-  out << text;
-  out.close();
-  if (!out) throw InputError(file.string() + ": write failed");
+  WriteFileAtomically(file, text, false);
 }
 
 void WriteSummaryJson(const Summary& summary, const std::filesystem::path& file) {

@@ -39,6 +39,8 @@ struct JsonlRead {
 // parse is a torn write (an interrupted run): tolerated and dropped when
 // `tolerate_torn_last_line`, an InputError otherwise. A missing file is an InputError.
 JsonlRead ReadTrialsJsonl(const std::filesystem::path& file, bool tolerate_torn_last_line);
+// The same from the file's text (`file` names it in messages).
+JsonlRead ParseTrialsJsonl(const std::string& text, const std::filesystem::path& file, bool tolerate_torn_last_line);
 
 // ---- One record ----
 

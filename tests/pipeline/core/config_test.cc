@@ -137,6 +137,28 @@ TEST(Config, StrictYaml) {
   EXPECT_NE(Error("count: [1\n").find("YAML syntax error"), std::string::npos);
 }
 
+// Issue 13: yaml-cpp ended a quoted string that is still open at the end of the file when a
+// line break follows ('colour: "green' and a newline read as "green "), and an alias bomb made
+// the reader visit 10^9 nodes.
+TEST(Config, AnUnterminatedQuoteAtTheEndOfTheFileIsAnError) {
+  EXPECT_EQ(Error("count: 2\ncolour: \"green\n"),
+            "t.yaml:2: YAML syntax error: a quoted string is not closed before the end of the file");
+  EXPECT_EQ(Error("count: 2\ncolour: 'green\n\n"),
+            "t.yaml:2: YAML syntax error: a quoted string is not closed before the end of the file");
+  EXPECT_EQ(Error("colour: \"green\"\ncount: 2\n"), "(no error)");
+  EXPECT_EQ(Error("colour: \"green\"  # it's\n"), "(no error)");
+}
+
+TEST(Config, AnAliasBombIsRefusedInsteadOfExpanded) {
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += std::string(k ? ", " : "") + "*a" + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  EXPECT_NE(Error(bomb).find("YAML nodes (with aliases expanded): not a config file"), std::string::npos) << Error(bomb);
+}
+
 TEST(Config, WritesTheEffectiveValuesAsJson) {
   const Outer o = Read("colour: green\nentries: [x]\ninner: {n: 2}\n");
   const nlohmann::json j = ConfigToJson(o);

@@ -1,0 +1,103 @@
+#include "sim/mesh_file.h"
+
+#include <assimp/cimport.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <cctype>
+#include <cmath>
+
+#include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
+
+namespace pb {
+
+MeshFile::~MeshFile() {
+  if (scene_) aiReleaseImport(scene_);
+}
+
+MeshFile::MeshFile(MeshFile&& other) noexcept : scene_(other.scene_) { other.scene_ = nullptr; }
+
+void CheckPlyHeader(std::string_view bytes, const std::string& what) {
+  if (bytes.substr(0, 4) != "ply\n" && bytes.substr(0, 5) != "ply\r\n") return;
+  // The header is ASCII lines up to end_header, also in binary PLY files.
+  const std::string_view header = bytes.substr(0, std::min<std::size_t>(bytes.size(), 1 << 16));
+  std::size_t pos = 0;
+  while (pos < header.size()) {
+    std::size_t nl = header.find('\n', pos);
+    if (nl == std::string_view::npos) nl = header.size();
+    std::string_view line = header.substr(pos, nl - pos);
+    pos = nl + 1;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line == "end_header") return;
+    if (line.substr(0, 8) != "element ") continue;
+    const std::size_t sp = line.rfind(' ');
+    const std::string_view name = line.substr(8, sp > 8 ? sp - 8 : 0);
+    const std::string_view count_text = line.substr(sp + 1);
+    bool digits = !count_text.empty() && count_text.size() <= 12;
+    for (char c : count_text) digits = digits && std::isdigit(static_cast<unsigned char>(c));
+    if (!digits) throw InputError(what + ": PLY header: element '" + std::string(name) + "' has no valid count");
+    const std::size_t count = std::stoull(std::string(count_text));
+    const std::size_t limit = name == "vertex" ? kMaxMeshVertices : kMaxMeshFaces;
+    if (count > limit)
+      throw InputError(what + ": PLY header declares " + std::to_string(count) + " elements '" + std::string(name) +
+                       "', more than the limit of " + std::to_string(limit));
+  }
+  throw InputError(what + ": PLY header without end_header in its first 64 KiB");
+}
+
+MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const std::string& where,
+                        unsigned post_processing) {
+  const std::string what = where + ": mesh " + name;
+  CheckPlyHeader(bytes, what);
+  std::string hint = std::filesystem::path(name).extension().string();
+  if (!hint.empty()) hint.erase(0, 1);
+  for (char& c : hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  // Validation runs first, before the other steps read the indices.
+  MeshFile mesh(aiImportFileFromMemory(bytes.data(), static_cast<unsigned>(bytes.size()),
+                                       post_processing | aiProcess_ValidateDataStructure, hint.c_str()));
+  const aiScene* s = mesh.scene();
+  if (!s) {
+    const std::string why = aiGetErrorString();
+    throw InputError(what + ": cannot read: " + (why.empty() ? "assimp gave no reason" : why));
+  }
+  if (s->mNumMeshes == 0 || !s->mMeshes) throw InputError(what + ": holds no mesh");
+  std::size_t vertices = 0, faces = 0;
+  for (unsigned m = 0; m < s->mNumMeshes; ++m) {
+    const aiMesh* am = s->mMeshes[m];
+    if (!am || (am->mNumVertices > 0 && !am->mVertices) || (am->mNumFaces > 0 && !am->mFaces))
+      throw InputError(what + ": mesh " + std::to_string(m) + " is malformed");
+    vertices += am->mNumVertices;
+    faces += am->mNumFaces;
+    if (vertices > kMaxMeshVertices || faces > kMaxMeshFaces)
+      throw InputError(what + ": more than " + std::to_string(kMaxMeshVertices) + " vertices or " +
+                       std::to_string(kMaxMeshFaces) + " faces");
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        throw InputError(what + ": vertex " + std::to_string(v) + " of mesh " + std::to_string(m) +
+                         " is not finite");
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices > 0 && !face.mIndices) throw InputError(what + ": face " + std::to_string(f) + " is malformed");
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] >= am->mNumVertices)
+          throw InputError(what + ": face " + std::to_string(f) + " of mesh " + std::to_string(m) + " refers to vertex " +
+                           std::to_string(face.mIndices[k]) + " of " + std::to_string(am->mNumVertices));
+    }
+  }
+  return mesh;
+}
+
+MeshFile ReadMeshFile(const std::filesystem::path& file, const std::string& where, unsigned post_processing) {
+  std::string bytes;
+  try {
+    bytes = ReadInputFile(file, "mesh file");
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
+  return ParseMeshBytes(bytes, file.string(), where, post_processing);
+}
+
+}  // namespace pb

@@ -1,0 +1,4 @@
+seed: 1
+seed: 2
+objects:
+  - {name: a, shape: box, size: [0.05, 0.05, 0.05], pose: {xyz: [0, 0, 0.025]}}

@@ -1,0 +1,2 @@
+objects:
+  - {name: nnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnnn, shape: sphere, radius: 0.03, pose: {xyz: [0, 0, 0.03]}}

@@ -1,0 +1,3 @@
+trials: 1
+trials: 2
+scenarios: [a.yaml]

@@ -1,0 +1,2 @@
+scenarios: [a.yaml]
+name: "x
