@@ -45,9 +45,11 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   } else {
     s.histogram_model = s.histogram_model.lexically_normal();
   }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(s.library, ec))
-    r.Fail(root["library"], "library", "no such scenario file: " + s.library.string());
+  // A regular file (never a FIFO or /dev/zero, which would block or fill the memory).
+  if (const std::string problem = InputFileProblem(s.library); !problem.empty())
+    r.Fail(root["library"], "library",
+           problem == "no such file" ? "no such scenario file: " + s.library.string()
+                                     : "scenario file " + s.library.string() + ": " + problem);
   return s;
 }
 

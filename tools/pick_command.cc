@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 
 #include "pipeline/campaign/records.h"
 #include "pipeline/campaign/trial.h"
@@ -20,7 +21,7 @@ namespace {
 
 struct PickOptions {
   std::filesystem::path scenario;
-  std::string seed;
+  std::optional<std::string> seed;  // not given: the scenario's ("" is an error)
   std::string planner = "oracle";
   std::string backend = "sim";
   std::filesystem::path cell;
@@ -61,7 +62,7 @@ int RunPick(const PickOptions& opt) {
   cfg.planner = opt.planner;
   cfg.detector = opt.detector;
   cfg.box_file = opt.box_file;
-  const std::uint64_t seed0 = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
+  const std::uint64_t seed0 = opt.seed ? ParseSeedOption("--seed", *opt.seed) : sc.seed;
   PrepareOutputFolder(opt.out, "--out");
   std::unique_ptr<BackendInstance> instance = backend->Open(sc);
   int jsonl_fd = -1;

@@ -1,5 +1,6 @@
 // pickbench render: settle a scenario and write one RGB-D frame with its truth.
 #include <cstdio>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 
 #include "pipeline/core/camera_info.h"
@@ -22,7 +23,7 @@ namespace {
 
 struct RenderOptions {
   std::filesystem::path scenario;
-  std::string seed;    // empty: the scenario's seed
+  std::optional<std::string> seed;  // not given: the scenario's seed ("" is an error)
   std::string noise;   // empty: the scenario's camera.noise
   std::string camera = "wrist";
   std::filesystem::path cell;
@@ -37,7 +38,7 @@ void WritePcd(const std::filesystem::path& file, const pcl::PointCloud<pcl::Poin
 int RunRender(const RenderOptions& opt) {
   PrepareOutputFolder(opt.out, "--out");
   Scenario sc = LoadScenario(opt.scenario, CellOption(opt.cell));
-  const std::uint64_t seed = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
+  const std::uint64_t seed = opt.seed ? ParseSeedOption("--seed", *opt.seed) : sc.seed;
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
   const DepthNoiseProfile noise = ParseDepthNoiseProfile(sc.cell.camera.noise);
   auto scene = SimScene::Build(sc);

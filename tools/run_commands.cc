@@ -1,6 +1,7 @@
 // pickbench run (a campaign), merge (shards into one result set) and compare (two result sets,
 // trial by trial).
 #include <cstdio>
+#include <optional>
 #include <fstream>
 #include <map>
 
@@ -25,7 +26,7 @@ struct RunOptions {
   int jobs = 0;
   double trial_timeout = 0;
   std::size_t worker_memory_mb = kDefaultWorkerMemoryMb;
-  std::string seed;
+  std::optional<std::string> seed;  // not given: the suite's ("" is an error)
   std::filesystem::path out = "out/run";
   bool resume = false;
   std::string shard;  // I/N
@@ -81,7 +82,7 @@ int RunCampaignCommand(const RunOptions& opt) {
   c.jobs = opt.jobs;
   c.trial_timeout = opt.trial_timeout;
   c.worker_memory_mb = opt.worker_memory_mb;
-  if (!opt.seed.empty()) c.seed = ParseSeedOption("--seed", opt.seed);
+  if (opt.seed) c.seed = ParseSeedOption("--seed", *opt.seed);
   c.out = opt.out;
   c.resume = opt.resume;
   c.min_success = opt.min_success;

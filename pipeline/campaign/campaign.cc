@@ -287,6 +287,7 @@ bool SendMessage(int fd, char type, const std::string& payload) {
 
 [[noreturn]] void WorkerMain(int task_fd, int result_fd, const Plan& plan, const CampaignOptions& opt) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the parent (kill -9 of the run)
+  CloseFolderLocksAfterFork();       // the parent alone holds --out: a kill -9 of it frees it
   signal(SIGPIPE, SIG_DFL);
   // llvmpipe starts one render thread per core in every context; with one worker per core
   // that oversubscribes the machine. One thread per worker, unless the user set it. (Also

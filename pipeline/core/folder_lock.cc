@@ -10,6 +10,31 @@
 #include "pipeline/core/check.h"
 
 namespace pb {
+namespace {
+
+// The descriptors of the locks this process holds (few; a fixed table, safe after fork()).
+constexpr int kMaxLocks = 16;
+int g_lock_fds[kMaxLocks] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
+
+void Register(int fd) {
+  for (int& slot : g_lock_fds)
+    if (slot < 0) {
+      slot = fd;
+      return;
+    }
+}
+
+void Unregister(int fd) {
+  for (int& slot : g_lock_fds)
+    if (slot == fd) slot = -1;
+}
+
+}  // namespace
+
+void CloseFolderLocksAfterFork() {
+  for (int& slot : g_lock_fds)
+    if (slot >= 0) ::close(slot), slot = -1;
+}
 
 FolderLock::FolderLock(const std::filesystem::path& folder) {
   const std::filesystem::path file = folder / kLockFileName;
@@ -29,13 +54,14 @@ FolderLock::FolderLock(const std::filesystem::path& folder) {
                        ": wait until it ends (then --resume continues it), or choose another --out");
     throw IoError(file.string() + ": cannot lock: " + std::strerror(e));
   }
+  Register(fd_);
   // Ours: note who holds it (best effort, for the message above).
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {}
 }
 
 FolderLock::~FolderLock() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) Unregister(fd_), ::close(fd_);
 }
 
 }  // namespace pb

@@ -13,6 +13,11 @@ namespace pb {
 
 inline constexpr const char* kLockFileName = ".pickbench.lock";
 
+// Closes, in a child just forked, its copies of the descriptors of every FolderLock this
+// process holds: a flock() belongs to the open file, which a forked child shares, so a
+// campaign worker that kept its copy would hold the folder after its parent was killed.
+void CloseFolderLocksAfterFork();
+
 class FolderLock {
  public:
   // Takes the lock on `folder` (which must exist) without waiting. Throws InputError

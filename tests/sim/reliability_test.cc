@@ -104,10 +104,11 @@ TEST(CampaignWatchdog, TheLimitIsTwiceTheScenariosSimulatedBudgetWithAFloor) {
   const double budget = 8 * 3.0 + 5 * p.move_timeout + 3 * p.gripper_timeout + p.capture_timeout + 0.3;
   EXPECT_DOUBLE_EQ(t.sim_budget_s, budget);
   EXPECT_DOUBLE_EQ(t.wall_s, 2 * budget);
-  const Scenario quick = ParseScenario(std::string(kFastBox) + "pick: {move_timeout: 0.5, gripper_timeout: 0.5, "
-                                                               "capture_timeout: 0.5, hold_time: 0}\nplacement: "
-                                                               "{mode: packed, settle_time: 0.1}\n",
-                                       "quick.yaml");
+  const Scenario quick = ParseScenario(
+      "placement: {mode: packed, margin: 0.06, settle_time: 0.1}\n"
+      "pick: {move_timeout: 0.5, gripper_timeout: 0.5, capture_timeout: 0.5, hold_time: 0}\n"
+      "objects:\n  - {name: red_box, shape: box, size: [0.07, 0.055, 0.13], mass: 0.3}\n",
+      "quick.yaml");
   EXPECT_DOUBLE_EQ(TaskTimeLimitFor(quick, quick.cell.pick).wall_s, kWatchdogFloor);
   EXPECT_DOUBLE_EQ(TaskTimeLimitFor(quick, quick.cell.pick, 7.5).wall_s, 7.5);
   // A declutter round: every pick of it, and the settle after each.
@@ -338,8 +339,11 @@ TEST_F(MergeChecks, ARecordThatIsNotATaskOfTheShardIsRefused) {
             std::string::npos);
   EXPECT_NE(MergeWith([](nlohmann::json& r) { r["scenario"] = "ghost"; }).find("unknown scenario 'ghost' (this run has: fast_box)"),
             std::string::npos);
-  EXPECT_NE(MergeWith([](nlohmann::json& r) { r["trial"] = 0; }).find("belongs to shard 1/2, not to this folder's shard 2/2"),
-            std::string::npos);
+  // Trial 0 with its own seed: a task of the run, but shard 1's.
+  const nlohmann::json first = ReadTrialsJsonl(dir_ / "s1" / "trials.jsonl", false).records.at(0);
+  ASSERT_EQ(first["trial"], 0);
+  const std::string other_shard = MergeWith([&](nlohmann::json& r) { r["trial"] = 0, r["seed"] = first["seed"]; });
+  EXPECT_NE(other_shard.find("belongs to shard 1/2, not to this folder's shard 2/2"), std::string::npos) << other_shard;
   EXPECT_NE(MergeWith([](nlohmann::json& r) { r["planner"] = "psychic"; }).find("is not a planner of this run"),
             std::string::npos);
 }
@@ -419,7 +423,7 @@ TEST(SceneLimits, MoreObjectsThanTheLimitIsBadInputNamingTheKey) {
     ParseScenario(ManyObjects(3000, ", texture: {type: stripes}"), "many.yaml");
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "many.yaml:2: objects: expected 1 to 100 entries, got 3000");
+    EXPECT_EQ(std::string(e.what()), "many.yaml:3: objects: expected 1 to 100 entries, got 3000");
   }
   EXPECT_NO_THROW(ParseScenario(ManyObjects(static_cast<int>(kMaxObjects)), "many.yaml"));
 }

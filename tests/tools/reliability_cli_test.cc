@@ -11,6 +11,7 @@
 #include <climits>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "pipeline/core/folder_lock.h"
 #include "pipeline/results/results.h"
@@ -82,10 +83,10 @@ TEST(ReliabilityCli, InputsThatAreNotRegularFilesAreRefusedAtOnce) {
     EXPECT_TRUE(Has(r.output, "error: " + in + ": scenario file: ")) << r.output;
   }
   // A perception suite whose library is /dev/zero.
-  Write(dir, "suite.yaml", "library: /dev/zero\n");
+  Write(dir, "suite.yaml", "library: /dev/zero\ngmm_model: m.json\n");
   const ProcessResult lib = Pickbench({"train-gmm", (dir / "suite.yaml").string(), "--out", (dir / "m.json").string()}, 30);
   EXPECT_EXIT_CODE(lib, 2);
-  EXPECT_TRUE(Has(lib.output, "suite.yaml:1: library: no such scenario file: /dev/zero")) << lib.output;
+  EXPECT_TRUE(Has(lib.output, "suite.yaml:1: library: scenario file /dev/zero: is a character device, expected a regular file")) << lib.output;
   // --model pointing at a folder.
   const ProcessResult model = Pickbench({"eval-perception", testing::RepoPath("tests/data/perception_tiny.yaml").string(),
                                          "--model", dir.string(), "--out", (dir / "eval").string()},
@@ -164,20 +165,22 @@ TEST(ReliabilityCli, BadScenariosNameFileLineAndKey) {
   std::string many = "objects:\n";
   for (int i = 0; i < 3000; ++i)
     many += "  - {name: o" + std::to_string(i) + ", shape: sphere, radius: 0.01, texture: {type: stripes}}\n";
-  const std::vector<std::pair<std::string, std::string>> cases = {
+  // The text, where the message must point (file and line), and what it must say.
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
       {"objects:\n  - {name: " + std::string(70, 'n') + ", shape: sphere, radius: 0.03, pose: {xyz: [0, 0, 0.03]}}\n",
-       "bad.yaml:2: objects[0].name: at most 64 characters"},
-      {"objects:\n  - {name: caf\xe9, shape: sphere, radius: 0.03, pose: {xyz: [0, 0, 0.03]}}\n",
-       "bad.yaml:2: scenario file: invalid UTF-8"},
-      {"? [a, b]\n: 1\n", "bad.yaml:1: a mapping key must be a plain name"},
-      {"name: \"x\nobjects: []\n", "a quoted string is not closed before the end of the file"},
-      {many, "objects: expected 1 to 100 entries, got 3000"},
+       "bad.yaml:2: ", "objects[0].name: at most 64 characters"},
+      {"objects:\n  - {name: caf\xe9, shape: sphere, radius: 0.03, pose: {xyz: [0, 0, 0.03]}}\n", "bad.yaml:2: ",
+       "invalid UTF-8 or a NUL byte"},
+      {"? [a, b]\n: 1\n", "bad.yaml:1: ", "a mapping key must be a plain name"},
+      {"name: \"x\nobjects: []\n", "bad.yaml:", "a quoted string is not closed before the end of the file"},
+      {many, "bad.yaml:", "objects: expected 1 to 100 entries, got 3000"},
   };
-  for (const auto& [text, message] : cases) {
+  for (const auto& [text, where, message] : cases) {
     Write(dir, "bad.yaml", text);
     for (const std::string cmd : {"render", "run"}) {
       const ProcessResult r = Pickbench({cmd, (dir / "bad.yaml").string(), "--out", (dir / cmd).string()}, 60);
       EXPECT_EXIT_CODE(r, 2);
+      EXPECT_TRUE(Has(r.output, where)) << cmd << ": " << r.output;
       EXPECT_TRUE(Has(r.output, message)) << cmd << ": " << r.output;
       EXPECT_FALSE(std::filesystem::exists(dir / cmd / "trials.jsonl")) << cmd;
     }
@@ -224,13 +227,13 @@ TEST(ReliabilityCli, RunOnAFullDiskNamesTheErrnoAndLeavesNoTemporaryFile) {
   const auto dir = testing::ScratchDir("rcli_run_full");
   const std::string box = Write(dir, "box.yaml", kFastBox).string();
   const ProcessResult r =
-      PickbenchWithFileLimit(40, "run " + box + " --trials 3 --jobs 1 --out " + (dir / "out").string());
+      PickbenchWithFileLimit(4, "run " + box + " --trials 3 --jobs 1 --out " + (dir / "out").string());
   EXPECT_EXIT_CODE(r, 1);
   EXPECT_TRUE(Has(r.output, "File too large")) << r.output;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir / "out"))
     EXPECT_NE(e.path().extension(), ".tmp") << e.path();
   std::filesystem::create_directories(dir / "tmpfs");
-  if (const auto t = PickbenchOnFullTmpfs(dir / "tmpfs", 200,
+  if (const auto t = PickbenchOnFullTmpfs(dir / "tmpfs", 48,
                                           "run " + box + " --trials 3 --jobs 1 --out " + (dir / "tmpfs" / "out").string())) {
     EXPECT_EXIT_CODE(*t, 1);
     EXPECT_TRUE(Has(t->output, "No space left on device")) << t->output;

@@ -1,1 +1,2 @@
 library: /dev/zero
+gmm_model: m.json
