@@ -67,7 +67,7 @@ TEST(ReadTrialsJsonl, MalformedLineNamesFileAndLine) {
     ReadTrialsJsonl(dir / "missing.jsonl", false);
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("missing.jsonl: cannot open"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("missing.jsonl: trial records: no such file"), std::string::npos) << e.what();
   }
 }
 
