@@ -130,6 +130,11 @@ Plan MakePlan(const CampaignOptions& opt) {
         throw InputError(s.file.string() + ": a scenario named '" + s.scenario.name +
                          "' is already in this run (scenario names must be unique)");
       s.limit = TaskTimeLimitFor(s.scenario, TrialConfigFor(s.scenario).pick, opt.trial_timeout);
+      // A plain trial with --perturb runs its draws in the same task: each gets the budget.
+      if (opt.perturb && !s.scenario.campaign.declutter && opt.trial_timeout <= 0) {
+        s.limit.sim_budget_s *= 1 + opt.perturb->draws;
+        s.limit.wall_s = std::max(kWatchdogFloor, kWatchdogFactor * s.limit.sim_budget_s);
+      }
       if (opt.trials) s.trials = *opt.trials;
       if (opt.min_success) s.min_success = opt.min_success;
       plan.scenarios.push_back(std::move(s));

@@ -6,7 +6,8 @@
 // A worker that stops (SIGSTOP), deadlocks or loops for ever then costs one task, not the run.
 // The limit is a factor of the scenario's simulated time budget - every timeout of the pick
 // cycle at once, and every settle attempt - with a floor for the scene's build and the
-// planner: what a task could take at worst if the simulation ran at half of real time (it
+// planner (with --perturb, a plain trial's budget times 1 + its draws, which run in the same
+// task): what a task could take at worst if the simulation ran at half of real time (it
 // runs 2 to 28 times faster than real time on a 2-core CI machine).
 //
 // Memory. Each worker runs under a limit of its data segment (RLIMIT_DATA, kDefaultWorkerMemoryMb
