@@ -891,11 +891,7 @@ std::string JUnitXml(const Summary& s) {
 
 // ---- Files ----
 
-// Checked and atomic: a full disk is an IoError naming the path and the errno, and a reader
-// never sees a torn report.
-void WriteTextFile(const std::filesystem::path& file, const std::string& text) {
-  WriteFileAtomically(file, text, false);
-}
+void WriteTextFile(const std::filesystem::path& file, const std::string& text) { WriteFile(file, text); }
 
 void WriteSummaryJson(const Summary& summary, const std::filesystem::path& file) {
   WriteTextFile(file, SummaryToJson(summary).dump(2) + "\n");
