@@ -50,9 +50,11 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   } else {
     s.histogram_model = s.histogram_model.lexically_normal();
   }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(s.library, ec))
-    r.Fail(root["library"], "library", "no such scenario file: " + s.library.string());
+  // A regular file (never a FIFO or /dev/zero, which would block or fill the memory).
+  if (const std::string problem = InputFileProblem(s.library); !problem.empty())
+    r.Fail(root["library"], "library",
+           problem == "no such file" ? "no such scenario file: " + s.library.string()
+                                     : "scenario file " + s.library.string() + ": " + problem);
   return s;
 }
 
@@ -285,8 +287,8 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
   const GmmModelSet models = trainer.TrainAll();
   const auto gmm_out = options.gmm_out.empty() ? suite.gmm_model : options.gmm_out;
   const auto hist_out = options.histogram_out.empty() ? suite.histogram_model : options.histogram_out;
-  if (!gmm_out.parent_path().empty()) std::filesystem::create_directories(gmm_out.parent_path());
-  if (!hist_out.parent_path().empty()) std::filesystem::create_directories(hist_out.parent_path());
+  if (!gmm_out.parent_path().empty()) CreateDirectories(gmm_out.parent_path());
+  if (!hist_out.parent_path().empty()) CreateDirectories(hist_out.parent_path());
   models.Save(gmm_out);
   histograms.Save(hist_out);
   nlohmann::json report = {{"suite", suite.name}, {"frames_rendered", frames},
@@ -337,7 +339,8 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
   }
   std::vector<std::vector<PerceptionSample>> samples(variants.size());
   std::vector<std::string> names(variants.size());
-  std::filesystem::create_directories(options.out_dir / "images");
+  PrepareOutputFolder(options.out_dir, "--out");
+  CreateDirectories(options.out_dir / "images");
   const GripperSpec gripper;
   int frames = 0, images = 0;
   const double t0 = WallSeconds();
@@ -443,8 +446,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                      {"centroid_offset_mm", std::isfinite(s.centroid_offset) ? nlohmann::json(s.centroid_offset * 1e3)
                                                                               : nlohmann::json()}});
   all["samples"] = raw;
-  std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
-  std::ofstream md(options.out_dir / "perception.md");
+  // Checked writes: a full disk is an IoError naming the file and the errno, not a cut report.
+  WriteFile(options.out_dir / "perception.json", all.dump(2) + "\n");
+  std::ostringstream md;
   md << "# Perception evaluation: " << suite.name << "\n\n"
      << "Detector `" << options.detector << "`, depth noise `" << suite.noise << "`, " << frames
      << " frames (" << suite.single_poses << " poses per object alone, " << suite.clutter_frames
@@ -452,6 +456,7 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         "valid against the truth (tool centre in the target, span below the opening, fingers "
         "clear of every object).\n\n"
      << PerceptionMarkdown(summaries);
+  WriteFile(options.out_dir / "perception.md", md.str());
   return summaries;
 }
 
