@@ -39,6 +39,7 @@ set(PICKBENCH_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 add_subdirectory(pipeline)
 add_subdirectory(sim)
 add_subdirectory(drivers)
+add_subdirectory(sim/twin)  # needs both sim and drivers
 add_subdirectory(tools)
 
 include(CTest)

@@ -16,7 +16,8 @@ file(GLOB DRIVERS_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/ur/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/rg2/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/camera/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/emulators/*.cc)
+  ${CMAKE_CURRENT_SOURCE_DIR}/emulators/*.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)  # the real backend and the twin's control client
 add_library(pickbench_drivers ${DRIVERS_SOURCES})
 target_include_directories(pickbench_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pickbench_drivers PUBLIC pickbench_pipeline Threads::Threads

@@ -58,3 +58,21 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY
 add_executable(drivers_figures ${CMAKE_CURRENT_SOURCE_DIR}/drivers/figures/drivers_figures.cc)
 target_link_libraries(drivers_figures PRIVATE pickbench_drivers)
 pickbench_target_options(drivers_figures)
+
+# The real backend and the MuJoCo-backed twin (label twin): the backend against the twin in
+# this process (free ports on 127.0.0.1), and `pickbench twin` + `pickbench pick --backend
+# real` as processes stopped by their pid.
+file(GLOB TWIN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/twin/*_test.cc)
+add_executable(twin_tests ${TWIN_TESTS} twin/background_process.cc drivers/process_util.cc test_data.cc)
+target_link_libraries(twin_tests PRIVATE pickbench_twin GTest::gtest_main)
+target_compile_definitions(twin_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
+add_dependencies(twin_tests pickbench)
+pickbench_target_options(twin_tests)
+gtest_discover_tests(twin_tests PROPERTIES LABELS twin DISCOVERY_TIMEOUT 60)
+
+# Figures for drivers/README.md measured through the MuJoCo twin; not a test.
+add_executable(twin_figures ${CMAKE_CURRENT_SOURCE_DIR}/twin/figures/twin_figures.cc test_data.cc)
+target_link_libraries(twin_figures PRIVATE pickbench_twin)
+target_compile_definitions(twin_figures PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pickbench_target_options(twin_figures)

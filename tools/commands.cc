@@ -2,16 +2,23 @@
 
 #include <sstream>
 
+#include "drivers/real_backend.h"
 #include "pipeline/core/check.h"
 #include "pipeline/pick/cell_file.h"
 #include "sim/sim_backend.h"
 
 namespace pb {
 
-std::vector<std::string> BackendNames() { return {"sim"}; }
+std::vector<std::string> BackendNames() { return {"sim", "real"}; }
 
-std::shared_ptr<const Backend> MakeBackendByName(const std::string& name) {
+std::shared_ptr<const Backend> MakeBackendByName(const std::string& name, const BackendChoice& choice) {
   if (name == "sim") return MakeSimBackend();
+  if (name == "real") {
+    RealBackendOptions o;
+    o.execute = choice.execute;
+    o.out = choice.out;
+    return MakeRealBackend(o);
+  }
   std::string list;
   for (const auto& n : BackendNames()) list += (list.empty() ? "" : ", ") + n;
   throw InputError("--backend " + name + ": unknown backend (available: " + list + ")");

@@ -29,13 +29,19 @@ CommandRunner AddPickCommand(CLI::App& app);
 CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
+CommandRunner AddTwinCommand(CLI::App& app);        // twin
 
 // --- shared by the commands ---
 
 // The backends this binary has, by name (--backend).
 std::vector<std::string> BackendNames();
+// What --backend real needs from the command line (the simulator ignores it).
+struct BackendChoice {
+  bool execute = false;       // --execute: move the real arm; otherwise a dry run
+  std::filesystem::path out;  // the results folder (a dry run writes its planned motions there)
+};
 // Throws InputError naming the known backends for an unknown name.
-std::shared_ptr<const Backend> MakeBackendByName(const std::string& name);
+std::shared_ptr<const Backend> MakeBackendByName(const std::string& name, const BackendChoice& choice = {});
 
 // The --cell option: a bare name is models/cells/NAME.yaml, else a path; empty stays empty.
 std::filesystem::path CellOption(const std::filesystem::path& cell);

@@ -28,6 +28,7 @@ struct PickOptions {
   std::filesystem::path box_file;
   std::string noise;
   int trials = 1;
+  bool execute = false;  // --backend real: move the arm (otherwise a dry run)
   std::filesystem::path out;
   // PickConfig overrides, checked like the YAML keys they override.
   std::string grip_force, lift_height, hold_time, pregrasp_offset, speed_scale;
@@ -54,7 +55,9 @@ int RunPick(const PickOptions& opt) {
   if (!opt.hold_time.empty()) OverrideConfig(pick, "--hold", "hold_time", opt.hold_time);
   if (!opt.pregrasp_offset.empty()) OverrideConfig(pick, "--pregrasp", "pregrasp_offset", opt.pregrasp_offset);
   if (!opt.speed_scale.empty()) OverrideConfig(pick, "--speed", "joint_speed_scale", opt.speed_scale);
-  const std::shared_ptr<const Backend> backend = MakeBackendByName(opt.backend);
+  if (opt.execute && opt.backend != "real") throw InputError("--execute: only --backend real moves a real arm");
+  const std::shared_ptr<const Backend> backend = MakeBackendByName(opt.backend, {opt.execute, opt.out});
+  const bool dry_run = opt.backend == "real" && !opt.execute;
   CheckPlannerName(opt.planner, backend->has_truth());
   CheckDetectorName(opt.detector, backend->has_truth());
   TrialConfig cfg = TrialConfigFor(sc);
@@ -82,7 +85,7 @@ int RunPick(const PickOptions& opt) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
     TrialResult r = RunTrial(*instance, sc, seed, cfg, i);
     r.backend = backend->name();
-    successes += r.outcome == "success";
+    successes += r.outcome == "success" || (dry_run && r.outcome == "dry_run");
     wall += r.total_wall_s;
     sim += r.sim_time_s;
     RecordContext ctx;
@@ -101,6 +104,17 @@ int RunPick(const PickOptions& opt) {
                 r.target.c_str(), r.target_shape.c_str(), r.outcome.c_str(), r.message.empty() ? "" : " - ",
                 r.message.c_str());
   }
+  if (dry_run) {
+    std::printf("dry run (no --execute): %d of %d trials planned and checked, nothing moved; planned motions in %s\n",
+                successes, opt.trials, (opt.out / "dry_run").string().c_str());
+    return successes == opt.trials ? kExitOk : kExitFailure;
+  }
+  if (opt.backend == "real") {
+    std::printf("%s / %s: %d of %d trials succeeded (%.1f %%); %.1f s wall per trial; records in %s\n",
+                sc.name.c_str(), opt.planner.c_str(), successes, opt.trials, 100.0 * successes / opt.trials,
+                wall / opt.trials, (opt.trials == 1 ? opt.out / "trial.json" : jsonl).string().c_str());
+    return successes == opt.trials ? kExitOk : kExitFailure;
+  }
   std::printf("%s / %s: %d of %d trials succeeded (%.1f %%); %.2f s wall and %.1f s simulated per trial "
               "(%.1fx real time); records in %s\n",
               sc.name.c_str(), opt.planner.c_str(), successes, opt.trials, 100.0 * successes / opt.trials,
@@ -117,7 +131,7 @@ CommandRunner AddPickCommand(CLI::App& app) {
   cmd->add_option("scenario", o->scenario, "scenario YAML file")->required();
   cmd->add_option("--seed", o->seed, "scene seed of the (first) trial (default: the scenario's)");
   cmd->add_option("--planner", o->planner, "grasp planner (pickbench planners lists them; default oracle)");
-  cmd->add_option("--backend", o->backend, "sim (default)");
+  cmd->add_option("--backend", o->backend, "sim (default) | real (the cell file's real: section)");
   cmd->add_option("--cell", o->cell, "cell file in place of the scenario's own (models/cells/NAME.yaml)");
   cmd->add_option("--detector", o->detector, "detector of gmm_handles: auto | truth_box | histogram | box_file");
   cmd->add_option("--box-file", o->box_file, "the boxes of detector box_file (JSON, see pipeline/perception/README.md)");
@@ -128,6 +142,7 @@ CommandRunner AddPickCommand(CLI::App& app) {
   cmd->add_option("--hold", o->hold_time, "s, hold time after the retreat (0-60)");
   cmd->add_option("--pregrasp", o->pregrasp_offset, "m, pre-grasp offset along the approach");
   cmd->add_option("--speed", o->speed_scale, "fraction of the UR10 joint speeds (0.01-1)");
+  cmd->add_flag("--execute", o->execute, "--backend real: move the arm and the gripper (without it: a dry run)");
   cmd->add_option("--out", o->out, "output directory")->required();
   return [cmd, o] { return cmd->parsed() ? RunPick(*o) : -1; };
 }

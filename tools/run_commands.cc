@@ -22,6 +22,7 @@ struct RunOptions {
   std::filesystem::path box_file;
   std::optional<int> trials;
   int jobs = 0;
+  bool execute = false;  // --backend real: move the arm (otherwise a dry run)
   std::string seed;
   std::filesystem::path out = "out/run";
   bool resume = false;
@@ -68,7 +69,10 @@ void ParseShard(const std::string& shard, CampaignOptions& c) {
 int RunCampaignCommand(const RunOptions& opt) {
   if (opt.out.empty()) throw InputError("--out: an empty folder name");
   CampaignOptions c;
-  c.backend = MakeBackendByName(opt.backend);
+  if (opt.execute && opt.backend != "real") throw InputError("--execute: only --backend real moves a real arm");
+  c.backend = MakeBackendByName(opt.backend, {opt.execute, opt.out});
+  if (opt.jobs > c.backend->max_parallel())
+    std::fprintf(stderr, "--backend %s: one trial at a time (--jobs %d)\n", opt.backend.c_str(), c.backend->max_parallel());
   c.cell = CellOption(opt.cell);
   c.detector = opt.detector;
   c.box_file = opt.box_file;
@@ -151,7 +155,8 @@ CommandRunner AddRunCommands(CLI::App& app) {
   CLI::App* r = app.add_subcommand("run", "run a campaign of seeded pick trials (no arguments: the default suite)");
   r->add_option("inputs", run->inputs, "suite or scenario YAML files (default: scenarios/default_suite.yaml)");
   r->add_option("--planner", run->planners, "planners, comma-separated (default: the suite's)");
-  r->add_option("--backend", run->backend, "sim (default)");
+  r->add_option("--backend", run->backend, "sim (default) | real (one trial at a time)");
+  r->add_flag("--execute", run->execute, "--backend real: move the arm and the gripper (without it: a dry run)");
   r->add_option("--cell", run->cell, "cell file for every scenario instead of its own (models/cells/NAME.yaml)");
   r->add_option("--detector", run->detector, "detector of gmm_handles: auto | truth_box | histogram | box_file");
   r->add_option("--box-file", run->box_file, "the boxes of detector box_file");

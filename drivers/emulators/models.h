@@ -10,6 +10,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 
 #include "pipeline/robot/ur10_kinematics.h"
 
@@ -28,6 +29,11 @@ class EmulatedArmModel {
   // the state at the end of the step. A physical model may lag, or stop on a contact.
   virtual EmulatedArmState Step(double dt, const Ur10Joints& q_command) = 0;
   virtual EmulatedArmState State() const = 0;
+  // A protective stop the arm itself calls for after the last Step (a physical model that hit
+  // the cell, or is blocked by an object it pushes on, as a real UR10 stops on the force it
+  // would need), with the reason; nullopt when none. The emulator asks after every Step and
+  // raises the stop. The kinematic default never asks.
+  virtual std::optional<std::string> TakeProtectiveStop() { return std::nullopt; }
 };
 
 struct KinematicArmLimits {

@@ -657,6 +657,7 @@ struct UrEmulator::Impl {
     v_cmd = (q_new - q_cmd) / dt;
     q_cmd = q_new;
     arm_state = arm->Step(dt, q_cmd);
+    if (const auto why = arm->TakeProtectiveStop()) ProtectiveStop(*why);
     ++steps;
     for (auto& [id, s] : sessions) s.wake->Signal();
     lock.unlock();
@@ -1203,5 +1204,21 @@ void UrEmulator::SetSpeedScaling(double scaling) {
 }
 
 std::string UrEmulator::RunProgram(const std::string& text) { return impl_->StartProgram(text); }
+
+std::string UrEmulator::ResetArm(const std::function<Ur10Joints()>& reset) {
+  Impl& d = *impl_;
+  std::lock_guard<std::mutex> lock(d.m);
+  const auto& run = d.prog;
+  if (run && run->request && !run->request->done && run->request->type == Impl::Motion::kServo) {
+    return "a servo motion is running";
+  }
+  if (d.brake || d.v_cmd.cwiseAbs().maxCoeff() > 0.0) return "the arm is still moving";
+  const Ur10Joints q = reset();
+  d.q_cmd = q;
+  d.v_cmd.setZero();
+  d.arm_state = d.arm->State();
+  d.Log("arm reset (twin scene reset)");
+  return "";
+}
 
 }  // namespace pb

@@ -22,6 +22,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -130,6 +131,12 @@ class UrEmulator {
   // Runs a program as if it had arrived on the script port; returns the syntax error ("" if
   // it was accepted and started).
   std::string RunProgram(const std::string& text);
+
+  // The twin's scene reset (not a UR function): between two controller steps, calls `reset`
+  // (which puts the arm model somewhere else at rest and returns where) and makes that the
+  // controller's command, so the servo holds the arm there. Refused (returns why) while a
+  // servo motion runs or the arm still moves; "" when done.
+  std::string ResetArm(const std::function<Ur10Joints()>& reset);
 
   struct Impl;
 

@@ -57,10 +57,9 @@ RtdeClient::RtdeClient(RtdeClientOptions options)
   if (base < 0 || options_.input_int_count < 0 || options_.input_double_count < 0 ||
       options_.output_int_count < 0 || options_.output_double_count < 0 ||
       base + std::max({options_.input_int_count, options_.input_double_count,
-                       options_.output_int_count, options_.output_double_count}) > 48 ||
-      options_.input_int_count + options_.input_double_count == 0) {
+                       options_.output_int_count, options_.output_double_count}) > 48) {
     throw fail("setup", "register block base " + std::to_string(base) +
-                            " with the given counts does not fit registers 0-47 (or is empty)");
+                            " with the given counts does not fit registers 0-47");
   }
   try {
     stream_ = std::make_unique<TcpStream>(
@@ -123,6 +122,8 @@ RtdeClient::RtdeClient(RtdeClientOptions options)
       }
     }
 
+    // No register inputs (both counts 0): a read-only client that claims no input and can
+    // write nothing but the slider (the real backend's dry run).
     std::vector<std::string> inputs;
     for (int i = 0; i < options_.input_int_count; ++i) {
       inputs.push_back("input_int_register_" + std::to_string(base + i));
@@ -130,12 +131,14 @@ RtdeClient::RtdeClient(RtdeClientOptions options)
     for (int i = 0; i < options_.input_double_count; ++i) {
       inputs.push_back("input_double_register_" + std::to_string(base + i));
     }
-    Send(rtde::EncodeSetupInputs(inputs));
-    register_recipe_ = rtde::Recipe::FromSetupReply(
-        inputs,
-        rtde::DecodeSetupReply(ReadReplySync(rtde::MessageType::kSetupInputs, "setup inputs"),
-                               rtde::MessageType::kSetupInputs),
-        rtde::MessageType::kSetupInputs);
+    if (!inputs.empty()) {
+      Send(rtde::EncodeSetupInputs(inputs));
+      register_recipe_ = rtde::Recipe::FromSetupReply(
+          inputs,
+          rtde::DecodeSetupReply(ReadReplySync(rtde::MessageType::kSetupInputs, "setup inputs"),
+                                 rtde::MessageType::kSetupInputs),
+          rtde::MessageType::kSetupInputs);
+    }
     for (std::size_t i = 0; i < inputs.size(); ++i) {
       const auto want = static_cast<int>(i) < options_.input_int_count ? rtde::FieldType::kInt32
                                                                       : rtde::FieldType::kDouble;
@@ -368,6 +371,9 @@ double RtdeClient::Age(Clock::time_point now) const {
 bool RtdeClient::IsStale(Clock::time_point now) const { return Age(now) > stale_after_s(); }
 
 void RtdeClient::SendRegisters(std::span<const int32_t> ints, std::span<const double> doubles) {
+  if (options_.input_int_count + options_.input_double_count == 0) {
+    throw RtdeError(endpoint_ + ": RTDE inputs: this client set up no register inputs (read only)");
+  }
   if (ints.size() != static_cast<std::size_t>(options_.input_int_count) ||
       doubles.size() != static_cast<std::size_t>(options_.input_double_count)) {
     throw RtdeError(endpoint_ + ": RTDE inputs: recipe needs " +

@@ -264,6 +264,11 @@ void UrMotionDriver::ControlLoop() {
         } else {
           double dt = s->timestamp - m->prev;
           if (!(dt > 0.0 && dt < 0.5)) dt = rtde_->period_s();
+          // At most one controller period per package: after a package this PC missed, the
+          // controller ran a step on the old set-point, so the trajectory goes on from there
+          // instead of jumping ahead (a two-period jump at full joint speed is a servo target
+          // the controller refuses with a protective stop).
+          dt = std::min(dt, rtde_->period_s());
           m->prev = s->timestamp;
           m->t_traj += dt * s->SpeedFraction();
         }

@@ -56,3 +56,6 @@ safety:
   max_speed_fraction: 0.5
   workspace_min: [-1.5, -1.5, -0.9]   # m, flange box in the base frame
   workspace_max: [1.5, 1.5, 1.5]
+
+# real: the real cell's connections for --backend real (controller, gripper, camera); there is
+# no default address. models/cells/twin.yaml has the loopback twin's; keys in drivers/README.md.

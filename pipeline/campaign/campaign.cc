@@ -577,7 +577,9 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
   // The cores this process may run on (taskset, container CPU sets), not all of the machine's.
   int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (cpu_set_t set; sched_getaffinity(0, sizeof set, &set) == 0) cores = std::max(1, CPU_COUNT(&set));
-  const int jobs = std::min(opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size()));
+  // The backend bounds the workers (the real cell has one arm: one worker).
+  const int jobs = std::min({opt.jobs > 0 ? opt.jobs : cores, static_cast<int>(todo.size()),
+                             std::max(1, opt.backend->max_parallel())});
   std::optional<std::string> input_error;   // a worker met bad input: the run stops, exit 2
   std::optional<std::string> io_error;      // a worker could not write: the run stops, exit 1
   long peak_rss_kb = 0;

@@ -113,6 +113,9 @@ TrialResult RunTrial(BackendInstance& backend, const Scenario& sc, std::uint64_t
     return NotPrepared(std::move(out), "unsettled", e.what(), wall0);
   } catch (const SimUnstableError& e) {
     return NotPrepared(std::move(out), "sim_unstable", std::string("settling: ") + e.what(), wall0);
+  } catch (const DeviceError& e) {
+    // A backend's device failed while preparing the scene (the real cell's twin control).
+    return NotPrepared(std::move(out), "fault", std::string("preparing the scene: ") + e.what(), wall0);
   }
   out.settle_wall_s = scene->prepare_wall_s();
   return PickOnce(backend, *scene, sc, scene->FirstTarget(), seed, cfg, std::move(out), wall0);

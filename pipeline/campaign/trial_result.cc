@@ -30,6 +30,9 @@ nlohmann::json TrialResult::ToJson() const {
   j["stop_cause"] = stop_cause;
   j["backend"] = backend;
   j["scored_by"] = scored_by;
+  nlohmann::json v = nlohmann::json::object();
+  for (const auto& [scorer, verdict] : verdicts) v[scorer] = verdict;
+  j["verdicts"] = v;
   j["lift_height_m"] = lift_height;
   j["final_rise_m"] = final_rise;
   j["target_out_of_bin"] = target_out_of_bin;

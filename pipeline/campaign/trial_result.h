@@ -32,6 +32,10 @@ struct TrialResult {
   std::string message;
   std::string stop_cause = "none";  // why the motion that ended the cycle stopped (StopCause)
   std::vector<std::string> scored_by;  // the checks the backend's scorer used
+  // Each scorer's verdict by name when more than one looked at the pick (the real backend on
+  // the twin: "twin_physics" gives the outcome, "grip" and "place_empty" what the cell alone
+  // would have said); empty otherwise.
+  std::vector<std::pair<std::string, std::string>> verdicts;
   // What the scorer measured (the simulator: from the physics; absent checks stay 0 / false).
   double lift_height = 0;     // m, highest rise of the target while held between the pads
   double final_rise = 0;      // m, rise of the target at the end

@@ -12,6 +12,7 @@
 #include "pipeline/core/config.h"
 #include "pipeline/pick/pick_config.h"
 #include "pipeline/robot/cell.h"
+#include "pipeline/robot/real_config.h"
 
 namespace pb {
 
@@ -24,6 +25,7 @@ struct CellConfig {
   GripperConfig gripper;
   PickConfig pick;
   SafetyConfig safety;
+  RealConfig real;  // the real cell's connections (--backend real); no defaults for addresses
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -36,6 +38,7 @@ struct CellConfig {
     v("gripper", gripper);
     v("pick", pick);
     v("safety", safety);
+    v("real", real);
   }
 };
 
