@@ -1,6 +1,8 @@
 #include "drivers/ur/ur_motion.h"
 
+#include <algorithm>
 #include <cmath>
+#include <deque>
 #include <random>
 #include <sstream>
 
@@ -50,6 +52,8 @@ struct UrMotionDriver::Motion {
   double t_traj = 0.0;
   double t0 = 0.0;
   double prev = 0.0;
+  // The servo set-points sent and not yet known consumed: (sequence, trajectory time).
+  std::deque<std::pair<int32_t, double>> sent;
   bool done = false;
   MotionResult result;
 };
@@ -271,6 +275,20 @@ void UrMotionDriver::ControlLoop() {
           dt = std::min(dt, rtde_->period_s());
           m->prev = s->timestamp;
           m->t_traj += dt * s->SpeedFraction();
+          // At most one period beyond the set-point the program last servoed to (it reports
+          // the sequence it consumed): after this PC answered late, two set-points written
+          // between two controller steps would otherwise make the controller jump two periods.
+          if (s->output_int.size() > 1) {
+            const int32_t consumed = s->output_int[1];
+            while (!m->sent.empty() && m->sent.front().first != consumed &&
+                   std::find_if(m->sent.begin(), m->sent.end(),
+                                [&](const auto& e) { return e.first == consumed; }) != m->sent.end()) {
+              m->sent.pop_front();
+            }
+            if (!m->sent.empty() && m->sent.front().first == consumed) {
+              m->t_traj = std::min(m->t_traj, m->sent.front().second + rtde_->period_s() * s->SpeedFraction());
+            }
+          }
         }
         if (!m->done) {
           const double elapsed = s->timestamp - m->t0;
@@ -303,6 +321,10 @@ void UrMotionDriver::ControlLoop() {
     }
     try {
       SendCommand(cmd, q);
+      if (m && !m->done && cmd == UrControlCommand::kServo) {
+        m->sent.emplace_back(sequence_, m->t_traj);
+        if (m->sent.size() > 256) m->sent.pop_front();
+      }
     } catch (const RtdeError& e) {
       link_failure_ = std::string("RTDE connection lost: ") + e.what();
       if (m && !m->done) {
