@@ -275,9 +275,11 @@ void UrMotionDriver::ControlLoop() {
           dt = std::min(dt, rtde_->period_s());
           m->prev = s->timestamp;
           m->t_traj += dt * s->SpeedFraction();
-          // At most one period beyond the set-point the program last servoed to (it reports
-          // the sequence it consumed): after this PC answered late, two set-points written
-          // between two controller steps would otherwise make the controller jump two periods.
+          // At most one period of trajectory time beyond the set-point the program last took
+          // (it reports the sequence it consumed): after this PC answered late, two set-points
+          // written between two of the program's reads would otherwise make the controller
+          // jump two periods at once. (With the slider below 1 a servoj takes 1/slider steps
+          // and the trajectory advances one period between two reads, as the cap allows.)
           if (s->output_int.size() > 1) {
             const int32_t consumed = s->output_int[1];
             while (!m->sent.empty() && m->sent.front().first != consumed &&
@@ -286,7 +288,7 @@ void UrMotionDriver::ControlLoop() {
               m->sent.pop_front();
             }
             if (!m->sent.empty() && m->sent.front().first == consumed) {
-              m->t_traj = std::min(m->t_traj, m->sent.front().second + rtde_->period_s() * s->SpeedFraction());
+              m->t_traj = std::min(m->t_traj, m->sent.front().second + rtde_->period_s());
             }
           }
         }

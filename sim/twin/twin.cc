@@ -59,7 +59,8 @@ std::string TwinFaultNames() {
   return "drop_connection@T (every UR and gripper connection drops), stale_stream@T[=D] (no RTDE package for D s, "
          "default for good), protective_stop@T, estop@T, malformed_packet@T (one RTDE package a byte short): when "
          "the arm has been servoing T s; gripper_safety_error@T, slow_modbus@T[=D] (every Modbus reply D s late, "
-         "default 1), missing_modbus@T (no Modbus replies): T s after the first accepted gripper command";
+         "default 1), missing_modbus@T (no Modbus replies): T s after the first accepted gripper command; "
+         "camera_timeout@T (the camera stream stops for good): T s after the first camera stream started";
 }
 
 void ParseTwinFault(const std::string& spec, TwinFaults& f) {
@@ -83,6 +84,7 @@ void ParseTwinFault(const std::string& spec, TwinFaults& f) {
     f.slow_modbus_after_s = t;
     if (!value.empty()) f.slow_modbus_delay_s = ParseNumber(option, "delay", value);
   } else if (name == "missing_modbus") no_value(), f.missing_modbus_after_s = t;
+  else if (name == "camera_timeout") no_value(), f.camera_timeout_after_s = t;
   else throw InputError(option + ": unknown fault '" + name + "' (faults: " + TwinFaultNames() + ")");
 }
 
@@ -201,9 +203,9 @@ std::vector<std::string> Twin::FiredFaults() const {
 
 void Twin::FaultLoop() {
   const TwinFaults& f = options_.faults;
-  std::optional<Clock::time_point> first_grip, stale_until;
+  std::optional<Clock::time_point> first_grip, stale_until, first_stream;
   bool slow = false, missing = false, dropped = false, stale = false, pstop = false, estop = false,
-       malformed = false;
+       malformed = false, camera = false;
   const double period = ur_->options().period_s;
   auto due = [](double after, bool& fired, double now) {
     if (after < 0 || fired || now < after) return false;
@@ -215,6 +217,13 @@ void Twin::FaultLoop() {
     const double servo_s = static_cast<double>(ur_->Status().servo_steps) * period;
     if (!first_grip && rg2_->Status().commands_accepted > 0) first_grip = Clock::now();
     const double grip_s = first_grip ? std::chrono::duration<double>(Clock::now() - *first_grip).count() : -1.0;
+    if (!first_stream && camera_started_.load()) first_stream = Clock::now();
+    const double stream_s =
+        first_stream ? std::chrono::duration<double>(Clock::now() - *first_stream).count() : -1.0;
+    if (due(f.camera_timeout_after_s, camera, stream_s)) {
+      camera_->Stop();
+      Fired("camera: stream stopped");
+    }
     if (due(f.protective_stop_after_s, pstop, servo_s)) {
       ur_->TriggerProtectiveStop("injected fault");
       Fired("arm: protective stop");
@@ -263,6 +272,7 @@ nlohmann::json Twin::Handle(const nlohmann::json& req) {
     if (cmd == "verdict") return Verdict(req);
     if (cmd == "camera") {
       const std::filesystem::path dir = camera_->StartStream(req.value("source", std::string("kinect")));
+      camera_started_.store(true);
       return {{"ok", true}, {"source", req.value("source", std::string("kinect"))}, {"folder", dir.string()}};
     }
     if (cmd == "status") return Status();

@@ -14,7 +14,8 @@
 // Faults (as the real cell's can happen; each fires once): a dropped connection, a stale RTDE
 // stream, a protective stop or an e-stop mid-motion, a malformed RTDE package (seconds after
 // the first servo motion of a program), the gripper's safety error, slow or missing Modbus
-// replies (seconds after the first accepted gripper command).
+// replies (seconds after the first accepted gripper command), the camera stream stopping
+// (seconds after it started).
 #pragma once
 
 #include <atomic>
@@ -53,7 +54,7 @@ void ParseTwinPorts(const std::string& text, TwinPorts& ports);
 // Each fault fires once. The arm's faults fire when the controller has spent that many
 // seconds servoing (the sum of the motions' controller time since the twin started: "mid-
 // motion", whatever the planning in between took); the gripper's that many seconds after its
-// first accepted command.
+// first accepted command; the camera's that many seconds after its first stream started.
 struct TwinFaults {
   double drop_connection_after_s = -1;   // every UR and gripper connection drops
   double stale_stream_after_s = -1;      // RTDE data packages stop (the sockets stay open) ...
@@ -65,6 +66,10 @@ struct TwinFaults {
   double slow_modbus_after_s = -1;       // from then on every reply late by ...
   double slow_modbus_delay_s = 1.0;      // ... this (s)
   double missing_modbus_after_s = -1;    // from then on no reply at all
+  // The camera's: that many seconds after the first camera stream was handed out, the stream
+  // stops for good (no new frame folder; fakenect lists no new frame and the reader reaches
+  // the end of INDEX.txt), so the next capture times out.
+  double camera_timeout_after_s = -1;
 };
 // Adds one --fault "NAME[@SECONDS][=VALUE]" (see TwinFaultNames()). Throws InputError
 // naming the option.
@@ -137,6 +142,7 @@ class Twin {
   mutable std::mutex fault_mutex_;
   std::vector<std::string> fired_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> camera_started_{false};
   std::thread fault_thread_;
 };
 

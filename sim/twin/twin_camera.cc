@@ -55,6 +55,11 @@ void TwinCamera::SetPick(std::uint64_t seed) {
   cv_.notify_all();
 }
 
+void TwinCamera::Stop() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  stopped_ = true;
+}
+
 std::filesystem::path TwinCamera::StartStream(const std::string& source) {
   if (source != "kinect" && source != "frames")
     throw InputError("twin camera: unknown source '" + source + "' (valid: kinect, frames)");
@@ -74,6 +79,7 @@ std::filesystem::path TwinCamera::StartStream(const std::string& source) {
   const uint64_t gen = ++generation_;
   render_now_ = true;
   cv_.notify_all();
+  if (stopped_) return dir;  // a stopped camera hands out a silent stream
   if (!cv_.wait_for(lock, std::chrono::seconds(30), [&] { return rendered_generation_ >= gen || !error_.empty(); }))
     throw CheckError("twin camera: no frame rendered within 30 s");
   if (!error_.empty()) throw CheckError("twin camera: " + error_);
@@ -113,7 +119,7 @@ void TwinCamera::RenderLoop() {
       if (stop_.load()) break;
       render_now_ = false;
       next = Clock::now() + period;
-      if (source_.empty()) continue;
+      if (source_.empty() || stopped_) continue;
       gen = generation_;
       seed = seed_;
     }
@@ -139,7 +145,7 @@ void TwinCamera::RenderLoop() {
       std::shared_ptr<FrameStreamWriter> frames;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (gen != generation_) continue;
+        if (gen != generation_ || stopped_) continue;
         fakenect = fakenect_;
         frames = frames_;
       }
@@ -167,7 +173,7 @@ void TwinCamera::TickLoop() {
     cv_.wait_until(lock, next, [&] { return stop_.load(); });
     if (stop_.load()) break;
     if (Clock::now() - next > 5 * period) next = Clock::now();  // fell far behind: do not burst
-    if (!fakenect_) continue;
+    if (!fakenect_ || stopped_) continue;
     try {
       if (fakenect_->Tick(WallNow())) cv_.notify_all();
     } catch (const std::exception& e) {

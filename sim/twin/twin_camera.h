@@ -41,6 +41,9 @@ class TwinCamera {
   std::filesystem::path StartStream(const std::string& source);
   // The lights and depth noise of the pick with this seed.
   void SetPick(std::uint64_t seed);
+  // The fault of a camera that stops sending (sim/twin/twin.h camera_timeout): no frame is
+  // rendered into, or listed in, any stream from now on. For good (a new stream stays silent).
+  void Stop();
   uint64_t renders() const { return renders_.load(); }
   // The last render's failure ("" if none).
   std::string error() const;
@@ -58,6 +61,7 @@ class TwinCamera {
   std::shared_ptr<FrameStreamWriter> frames_;
   int stream_ = 0;
   bool render_now_ = false;
+  bool stopped_ = false;        // Stop(): the stream delivers nothing more
   uint64_t generation_ = 0;     // +1 per StartStream
   uint64_t rendered_generation_ = 0;
   std::uint64_t seed_ = 0;

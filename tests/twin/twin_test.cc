@@ -202,5 +202,22 @@ INSTANTIATE_TEST_SUITE_P(
         FaultCase{"missing_modbus", "missing_modbus@0.2", "fault", StopCause::kControllerFault, "no reply within", false}),
     [](const ::testing::TestParamInfo<FaultCase>& i) { return std::string(i.param.name); });
 
+TEST(TwinFaultCamera, ACameraThatStopsSendingEndsTheTrialAsATimeoutAtTheCapture) {
+  TwinFaults f;
+  ParseTwinFault("camera_timeout@0", f);
+  TwinSetup t("twin_fault_camera", f);
+  const auto t0 = std::chrono::steady_clock::now();
+  const TrialResult r = t.Pick(true);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.outcome, "timeout") << r.stage << ": " << r.message;
+  EXPECT_EQ(r.stage, "capture") << r.message;
+  EXPECT_EQ(r.message.rfind("capture: ", 0), 0u) << r.message;
+  EXPECT_LT(wall, 60.0);  // the camera's timeout (real.camera.timeout, 5 s), not a hang
+  EXPECT_TRUE(t.ArmStops());
+  EXPECT_EQ(t.twin->FiredFaults(), std::vector<std::string>{"camera: stream stopped"});
+  EXPECT_EQ(t.record.at("verdicts").at("twin_physics"), "timeout");
+  EXPECT_EQ(t.record.at("stage"), "capture");
+}
+
 }  // namespace
 }  // namespace pb
