@@ -148,8 +148,8 @@ std::string OperatorMessage(const MotionResult& r) {
                  : "real arm: SAFETY MODE - the controller is not in normal mode, the arm holds" + what +
                        ". Clear the cause (safeguard, reduced mode) on the cell; pickbench resumes nothing.";
     case StopCause::kStaleData:
-      return "real arm: STALE DATA - no RTDE package for more than three periods; the arm was told to "
-             "hold" + what +
+      return "real arm: STALE DATA - no RTDE package within real.controller.stale_periods controller periods; "
+             "the arm was told to hold" + what +
              ". The control program brakes by itself (stopj) when set-points stop, and its RTDE "
              "watchdog stops it; check the network and the PC's load, then start again.";
     case StopCause::kConnectionLost:
@@ -735,14 +735,19 @@ class RealPickSession : public PickSession {
       return;
     }
     const nlohmann::json& v = *twin_verdict;
+    // A measure the twin could not take is null in JSON (a NaN there): absent, as a check the
+    // scorer did not make (0, or no entry), never an exception.
+    auto field = [&](const char* key) { return v.contains(key) && v[key].is_number() ? v[key].get<double>() : 0.0; };
     out.outcome = v.value("outcome", std::string("fault"));
-    out.lift_height = v.value("lift_height", 0.0);
-    out.final_rise = v.value("final_rise", 0.0);
-    out.held_at_end = v.value("held_at_end", false);
-    out.target_out_of_bin = v.value("target_out_of_bin", false);
+    out.lift_height = field("lift_height");
+    out.final_rise = field("final_rise");
+    out.held_at_end = v.contains("held_at_end") && v["held_at_end"].is_boolean() && v["held_at_end"].get<bool>();
+    out.target_out_of_bin =
+        v.contains("target_out_of_bin") && v["target_out_of_bin"].is_boolean() && v["target_out_of_bin"].get<bool>();
     out.displacement.clear();
-    for (const auto& [name, d] : v.value("displacement", nlohmann::json::object()).items())
-      out.displacement.emplace_back(name, d.get<double>());
+    if (v.contains("displacement") && v["displacement"].is_object())
+      for (const auto& [name, d] : v["displacement"].items())
+        if (d.is_number()) out.displacement.emplace_back(name, d.get<double>());
     out.scored_by = v.value("scored_by", std::vector<std::string>{});
     append(v.value("message", std::string()));
     out.verdicts.insert(out.verdicts.begin(), {"twin_physics", out.outcome});

@@ -22,7 +22,7 @@ struct TwinCommandOptions {
   std::filesystem::path cell;
   std::string ports;
   std::vector<std::string> faults;
-  std::string camera = "kinect";
+  std::string camera = "frames";
   std::string settle;
   std::string stale_periods;
   std::filesystem::path camera_dir;
@@ -135,7 +135,7 @@ CommandRunner AddTwinCommand(CLI::App& app) {
   cmd->add_option("--ports", o->ports,
                   "0 (free ports) or rtde=N,script=N,dashboard=N,gripper=N,control=N (default: models/cells/twin.yaml's)");
   cmd->add_option("--fault", o->faults, "inject a fault (repeatable): " + TwinFaultNames())->expected(1)->take_all();
-  cmd->add_option("--camera", o->camera, "the camera stream the written cell names: kinect (fakenect) | frames");
+  cmd->add_option("--camera", o->camera, "the camera stream the written cell names: frames (default) | kinect (a live fakenect recording; drifts under load, see drivers/README.md)");
   cmd->add_option("--settle", o->settle, "s, the written cell's camera settle time (default 1 for kinect, 0.4 frames)");
   cmd->add_option("--stale-periods", o->stale_periods,
                   "the written cell's real.controller.stale_periods (default 24 = 200 ms for a loaded machine; a real cell: 3)");

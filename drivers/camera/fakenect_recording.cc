@@ -101,6 +101,9 @@ cv::Mat ReadFakenectDepth(const std::filesystem::path& file) {
 
 FakenectIndexSummary ValidateFakenectRecording(const std::filesystem::path& dir) {
   const auto index = dir / "INDEX.txt";
+  // A live recording's index is a pipe (drivers/camera/fakenect_stream.h): its lines are
+  // still to come and reading it here would take them from the player.
+  if (std::filesystem::is_fifo(index)) return {};
   std::ifstream f(index, std::ios::binary);
   if (!f) throw InputError(index.string() + ": cannot open (not a fakenect recording?)");
   FakenectIndexSummary sum;

@@ -65,6 +65,8 @@ struct FakenectIndexSummary {
   std::size_t depth_frames = 0;
   std::size_t rgb_frames = 0;
 };
+// A live recording's INDEX.txt (a named pipe, drivers/camera/fakenect_stream.h) is not read:
+// zero counts.
 FakenectIndexSummary ValidateFakenectRecording(const std::filesystem::path& dir);
 
 }  // namespace pb

@@ -1,6 +1,8 @@
 #include "drivers/camera/fakenect_stream.h"
 
 #include <fcntl.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -40,13 +42,25 @@ FakenectLiveWriter::FakenectLiveWriter(std::filesystem::path dir, KinectCalibrat
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   const auto index = dir_ / "INDEX.txt";
-  index_fd_ = ::open(index.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
-  if (index_fd_ < 0)
-    throw InputError(index.string() + ": cannot create (" + std::strerror(errno) + "); a live recording needs a new folder");
+  if (::mkfifo(index.c_str(), 0644) != 0)
+    throw InputError(index.string() + ": cannot create the index pipe (" + std::strerror(errno) +
+                     "); a live recording needs a new folder");
+  // Read-write: the open never blocks, and the pipe lives while no reader has it open yet.
+  index_fd_ = ::open(index.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (index_fd_ < 0) throw InputError(index.string() + ": cannot open the index pipe: " + std::strerror(errno));
 }
 
-FakenectLiveWriter::~FakenectLiveWriter() {
+FakenectLiveWriter::~FakenectLiveWriter() { Close(); }
+
+void FakenectLiveWriter::Close() {
+  std::lock_guard<std::mutex> lock(mutex_);
   if (index_fd_ >= 0) ::close(index_fd_);
+  index_fd_ = -1;
+}
+
+std::size_t FakenectLiveWriter::skipped() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return skipped_;
 }
 
 void FakenectLiveWriter::SetFrame(const RgbdFrame& frame) {
@@ -88,20 +102,41 @@ std::size_t FakenectLiveWriter::ticks() const {
 
 bool FakenectLiveWriter::Tick(double time_s) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (base_depth_.empty()) return false;
+  if (base_depth_.empty() || index_fd_ < 0) return false;
   if (time_s <= last_time_) time_s = last_time_ + 1e-3;
   last_time_ = time_s;
+  // A reader more than max_backlog ticks behind (descheduled): this tick is not listed, so it
+  // never lags by more than that, and never reaches a file removed keep_s after listing.
+  int unread = 0;
+  if (::ioctl(index_fd_, FIONREAD, &unread) == 0 && unread > 0) {
+    const std::size_t line_pair = 2 * std::strlen("d-1.000000-1000.pgm\n");
+    if (static_cast<std::size_t>(unread) > max_backlog_ * line_pair) {
+      ++skipped_;
+      return false;
+    }
+  }
   const auto ts = static_cast<uint32_t>(ticks_ * 1000u + 1000u);
+  // Recorded times 1 ms apart: fakenect sleeps the recorded difference less the time it took,
+  // so a reader behind plays the backlog at once; the pipe paces it (it waits for the line).
+  const double recorded = 1.0 + 1e-3 * static_cast<double>(ticks_);
   char d[96], r[96];
-  std::snprintf(d, sizeof d, "d-%f-%u.pgm", time_s, ts);
-  std::snprintf(r, sizeof r, "r-%f-%u.ppm", time_s, ts);
+  std::snprintf(d, sizeof d, "d-%f-%u.pgm", recorded, ts);
+  std::snprintf(r, sizeof r, "r-%f-%u.ppm", recorded, ts);
   for (const auto& [from, to] : {std::pair<std::string, std::string>{base_depth_, d}, {base_rgb_, r}}) {
     if (::link((dir_ / from).c_str(), (dir_ / to).c_str()) != 0)
       throw InputError((dir_ / to).string() + ": cannot link the frame: " + std::strerror(errno));
   }
-  // Both lines in one write: a reader never sees half of them.
+  // Both lines in one write (under PIPE_BUF: atomic): a reader never sees half of them.
   const std::string lines = std::string(d) + "\n" + r + "\n";
-  if (::write(index_fd_, lines.data(), lines.size()) != static_cast<ssize_t>(lines.size()))
+  const ssize_t n = ::write(index_fd_, lines.data(), lines.size());
+  if (n < 0 && errno == EAGAIN) {
+    std::error_code ec;
+    std::filesystem::remove(dir_ / d, ec);
+    std::filesystem::remove(dir_ / r, ec);
+    ++skipped_;
+    return false;
+  }
+  if (n != static_cast<ssize_t>(lines.size()))
     throw InputError((dir_ / "INDEX.txt").string() + ": cannot append: " + std::strerror(errno));
   ++ticks_;
   listed_.emplace_back(time_s, d);

@@ -2,13 +2,18 @@
 // (libfreenect's fake library, drivers/camera/kinect_camera.h), so that a renderer (the twin)
 // feeds the real camera code path as a Kinect would.
 //
-// libfreenect's fake device reads INDEX.txt one line per call, reads the next line as soon as
-// it has delivered a frame, and ends the stream for good at the end of the file; it paces
-// playback by the differences of the recorded times. So the writer lists the newest frame
+// libfreenect's fake device reads INDEX.txt one line per call, ends the stream for good at the
+// end of the file, and paces playback by the differences of the recorded times - measured from
+// the end of its previous call, so every oversleep and every callback adds to its lag, which
+// grows without bound on a loaded machine (a growing lag once reached a removed file, and
+// fakenect exit(1)s on a missing file). So INDEX.txt here is a named pipe (FIFO): the reader
+// waits in fgetc for the next line instead of reaching an end, the recorded times are 1 ms
+// apart so a reader that fell behind catches up at once, and a reader more than max_backlog
+// ticks behind gets no new line until it has caught up. The writer lists the newest frame
 // under a new name at a fixed rate (Tick), as hard links of one converted depth and colour
-// file (no copy), and a reader that starts `lead` ticks after the first frame stays that far
-// behind without ever reaching the end. Frames listed more than keep_s ago are removed (the
-// reader has played them). Same file format as FakenectRecordingWriter.
+// file (no copy); frames listed more than keep_s ago are removed. Close() (or the destructor)
+// ends the stream: the reader reads the end of the pipe. Same file format as
+// FakenectRecordingWriter, except that INDEX.txt is a pipe (ValidateFakenectRecording accepts it).
 #pragma once
 
 #include <cstdint>
@@ -24,7 +29,7 @@ namespace pb {
 
 class FakenectLiveWriter {
  public:
-  // Creates `dir` with an empty INDEX.txt (pb::InputError if one exists already).
+  // Creates `dir` with INDEX.txt as a named pipe (pb::InputError if one exists already).
   explicit FakenectLiveWriter(std::filesystem::path dir, KinectCalibration calibration = {},
                               double keep_s = 5.0);
   ~FakenectLiveWriter();
@@ -35,9 +40,13 @@ class FakenectLiveWriter {
   // raw disparity and colour files; later Ticks list it. Thread-safe against Tick.
   void SetFrame(const RgbdFrame& frame);
   bool has_frame() const;
-  // Lists the current frame at wall time time_s (increasing); false before the first frame.
+  // Lists the current frame at wall time time_s (increasing); false before the first frame,
+  // after Close(), and when the reader is more than max_backlog ticks behind (skipped()).
   bool Tick(double time_s);
   std::size_t ticks() const;
+  std::size_t skipped() const;
+  // Ends the stream (the reader gets the end of INDEX.txt after the lines it has not read).
+  void Close();
   const std::filesystem::path& dir() const { return dir_; }
 
  private:
@@ -49,6 +58,8 @@ class FakenectLiveWriter {
   std::string base_depth_, base_rgb_;  // hidden files of the current frame
   uint64_t frames_ = 0;
   std::size_t ticks_ = 0;
+  std::size_t skipped_ = 0;
+  std::size_t max_backlog_ = 10;
   double last_time_ = 0;
   std::deque<std::pair<double, std::string>> listed_;  // (time, file) of listed links
 };

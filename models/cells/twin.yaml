@@ -2,8 +2,7 @@
 # gripper and pick; a test keeps them equal) plus a real: section naming the servers of
 # `pickbench twin` on 127.0.0.1, so that
 #   pickbench twin scenarios/X.yaml &
-#   LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/fakenect pickbench pick scenarios/X.yaml \
-#       --backend real --cell models/cells/twin.yaml --execute --out DIR
+#   pickbench pick scenarios/X.yaml --backend real --cell models/cells/twin.yaml --execute --out DIR
 # picks through the whole network path. The real: keys: drivers/README.md ("Cell files").
 name: twin
 description: the default cell's loopback twin (pickbench twin on 127.0.0.1)
@@ -67,6 +66,9 @@ real:
   # which stalls a process for tens of milliseconds now and then; a real cell keeps 3.
   controller: {host: 127.0.0.1, rtde_port: 30004, script_port: 30002, dashboard_port: 29999, stale_periods: 24}
   gripper: {host: 127.0.0.1, port: 5502, unit: 65}   # a real Compute Box answers on 502
-  # The twin's live fakenect stream lags by up to ~0.8 s: wait 1 s before taking a frame.
-  camera: {source: kinect, settle: 1.0}
+  # The twin's frame stream: the first frame rendered after the capture call (0.4 s settle:
+  # the renderer's 4 Hz). `source: kinect, settle: 1.0` reads the twin's live fakenect
+  # recording through libfreenect instead (pickbench twin --camera kinect; it drifts behind
+  # under load, drivers/README.md).
+  camera: {source: frames, settle: 0.4}
   twin: {host: 127.0.0.1, port: 30500}   # the twin's own control port (not a UR or OnRobot protocol)

@@ -130,6 +130,10 @@ Twin::Twin(const Scenario& scenario, TwinOptions options) : scenario_(scenario),
   uo.dashboard_port = static_cast<uint16_t>(options_.ports.dashboard);
   uo.initial_q = observe;
   uo.unlock_delay_s = options_.unlock_delay_s;
+  // A twin shares its machine with the client and more: the interpreter's thread can be
+  // descheduled for longer than the emulator's 0.1 s no-sync rule (which stopped the control
+  // program on a machine at load 16); the rule stays, with room for that.
+  uo.script_yield_timeout_s = 2.0;
   auto arm = std::make_unique<MujocoArmModel>(*world_);
   arm_model_ = arm.get();
   {

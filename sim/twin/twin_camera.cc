@@ -58,6 +58,7 @@ void TwinCamera::SetPick(std::uint64_t seed) {
 void TwinCamera::Stop() {
   std::lock_guard<std::mutex> lock(mutex_);
   stopped_ = true;
+  if (fakenect_) fakenect_->Close();  // the reader plays what it has, then reads the end
 }
 
 std::filesystem::path TwinCamera::StartStream(const std::string& source) {

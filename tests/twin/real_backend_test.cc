@@ -1,7 +1,9 @@
 // The real backend without the simulator: its cell file section (no default address, limits
 // like every key), the safety bounds that refuse a motion before it is sent (against the
 // kinematic UR emulator), the place check after the retreat, and the live fakenect writer.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 
@@ -180,9 +182,29 @@ TEST(FakenectLive, ListsTheNewestFrameAtEveryTickAndDropsOldOnes) {
   RgbdFrame f = Flat(1.0, Eigen::Isometry3d::Identity());
   w.SetFrame(f);
   for (int k = 0; k < 5; ++k) EXPECT_TRUE(w.Tick(2.0 + 0.1 * k));
-  const FakenectIndexSummary s = ValidateFakenectRecording(dir / "rec");  // what KinectCamera checks first
-  EXPECT_EQ(s.depth_frames, 5u);
-  EXPECT_EQ(s.rgb_frames, 5u);
+  // INDEX.txt is a pipe: KinectCamera's check leaves its lines to the player.
+  EXPECT_TRUE(std::filesystem::is_fifo(dir / "rec" / "INDEX.txt"));
+  EXPECT_EQ(ValidateFakenectRecording(dir / "rec").depth_frames, 0u);
+  // The lines, as fakenect reads them: d then r per tick, recorded times 1 ms apart, each
+  // naming a complete file.
+  const int fd = ::open((dir / "rec" / "INDEX.txt").c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(fd, 0);
+  std::string text(4096, '\0');
+  const ssize_t got = ::read(fd, text.data(), text.size());
+  ASSERT_GT(got, 0);
+  text.resize(static_cast<std::size_t>(got));
+  std::vector<std::string> lines;
+  for (std::size_t a = 0, b; (b = text.find('\n', a)) != std::string::npos; a = b + 1) lines.push_back(text.substr(a, b - a));
+  ASSERT_EQ(lines.size(), 10u) << text;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    char type = 0;
+    double t = 0;
+    unsigned ts = 0;
+    ASSERT_EQ(std::sscanf(lines[i].c_str(), "%c-%lf-%u", &type, &t, &ts), 3) << lines[i];
+    EXPECT_EQ(type, i % 2 == 0 ? 'd' : 'r');
+    EXPECT_NEAR(t, 1.0 + 1e-3 * static_cast<double>(i / 2), 1e-6);
+    EXPECT_TRUE(std::filesystem::exists(dir / "rec" / lines[i])) << lines[i];
+  }
   f.depth.setTo(2.0f);
   w.SetFrame(f);
   EXPECT_TRUE(w.Tick(3.0));  // the first five are older than 0.5 s now: removed
@@ -196,6 +218,19 @@ TEST(FakenectLive, ListsTheNewestFrameAtEveryTickAndDropsOldOnes) {
     const cv::Mat raw = ReadFakenectDepth(e.path());
     EXPECT_NEAR(KinectDisparityToDepth(KinectCalibration{}, raw.at<uint16_t>(240, 320)), 2.0, 0.05);
   }
+  // A reader far behind gets no new line until it catches up: the backlog is bounded.
+  std::size_t listed_now = 0;
+  for (int k = 0; k < 40; ++k) listed_now += w.Tick(3.1 + 0.01 * k);
+  EXPECT_LE(listed_now, 12u);
+  EXPECT_GE(w.skipped(), 28u);
+  while (::read(fd, text.data(), text.size()) > 0) {
+  }
+  EXPECT_TRUE(w.Tick(3.6));  // caught up: listed again
+  w.Close();
+  EXPECT_FALSE(w.Tick(3.7));
+  while (::read(fd, text.data(), text.size()) > 0) {
+  }
+  ::close(fd);
   EXPECT_THROW(FakenectLiveWriter(dir / "rec"), InputError);  // a live recording needs a new folder
 }
 
