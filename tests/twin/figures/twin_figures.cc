@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   uint64_t seen = 0, skipped = 0;
   Clock::time_point last{};
   double last_ts = -1.0;
-  const auto t_end = Clock::now() + pb::Seconds(seconds);
+  const auto t_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   while (Clock::now() < t_end) {
     const auto s = rtde.WaitNext(seen, 1.0);
     if (!s) continue;
