@@ -43,13 +43,17 @@ std::string Ms(double s) {
 
 }  // namespace
 
+// Set-points at most this many periods of trajectory time beyond the one last consumed.
+constexpr double kCatchUp = 1.4;
+
 struct UrMotionDriver::Motion {
   JointTrajectory trajectory;  // empty for a hold
   double hold_seconds = 0.0;
   double timeout_s = 0.0;
   std::vector<UrFollowSample>* samples = nullptr;
   bool started = false;
-  double t_traj = 0.0;
+  double t_traj = 0.0;   // trajectory time of the set-point sent
+  double t_sched = 0.0;  // trajectory time by the controller's clock (t_traj catches up to it)
   double t0 = 0.0;
   double prev = 0.0;
   // The servo set-points sent and not yet known consumed: (sequence, trajectory time).
@@ -274,12 +278,15 @@ void UrMotionDriver::ControlLoop() {
           // the controller refuses with a protective stop).
           dt = std::min(dt, rtde_->period_s());
           m->prev = s->timestamp;
-          m->t_traj += dt * s->SpeedFraction();
-          // At most one period of trajectory time beyond the set-point the program last took
+          m->t_sched += dt * s->SpeedFraction();
+          m->t_traj = m->t_sched;
+          // At most 1.4 periods of trajectory time beyond the set-point the program last took
           // (it reports the sequence it consumed): after this PC answered late, two set-points
           // written between two of the program's reads would otherwise make the controller
-          // jump two periods at once. (With the slider below 1 a servoj takes 1/slider steps
-          // and the trajectory advances one period between two reads, as the cap allows.)
+          // jump two periods at once (at full joint speed a servo target it refuses with a
+          // protective stop); with the margin the set-points catch up with the schedule within
+          // a few steps. (With the slider below 1 a servoj takes 1/slider steps and the
+          // trajectory advances one period between two reads, inside the cap.)
           if (s->output_int.size() > 1) {
             const int32_t consumed = s->output_int[1];
             while (!m->sent.empty() && m->sent.front().first != consumed &&
@@ -288,7 +295,7 @@ void UrMotionDriver::ControlLoop() {
               m->sent.pop_front();
             }
             if (!m->sent.empty() && m->sent.front().first == consumed) {
-              m->t_traj = std::min(m->t_traj, m->sent.front().second + rtde_->period_s());
+              m->t_traj = std::min(m->t_sched, m->sent.front().second + kCatchUp * rtde_->period_s());
             }
           }
         }
