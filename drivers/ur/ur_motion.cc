@@ -1,6 +1,8 @@
 #include "drivers/ur/ur_motion.h"
 
+#include <algorithm>
 #include <cmath>
+#include <deque>
 #include <random>
 #include <sstream>
 
@@ -41,15 +43,21 @@ std::string Ms(double s) {
 
 }  // namespace
 
+// Set-points at most this many periods of trajectory time beyond the one last consumed.
+constexpr double kCatchUp = 1.4;
+
 struct UrMotionDriver::Motion {
   JointTrajectory trajectory;  // empty for a hold
   double hold_seconds = 0.0;
   double timeout_s = 0.0;
   std::vector<UrFollowSample>* samples = nullptr;
   bool started = false;
-  double t_traj = 0.0;
+  double t_traj = 0.0;   // trajectory time of the set-point sent
+  double t_sched = 0.0;  // trajectory time by the controller's clock (t_traj catches up to it)
   double t0 = 0.0;
   double prev = 0.0;
+  // The servo set-points sent and not yet known consumed: (sequence, trajectory time).
+  std::deque<std::pair<int32_t, double>> sent;
   bool done = false;
   MotionResult result;
 };
@@ -264,8 +272,32 @@ void UrMotionDriver::ControlLoop() {
         } else {
           double dt = s->timestamp - m->prev;
           if (!(dt > 0.0 && dt < 0.5)) dt = rtde_->period_s();
+          // At most one controller period per package: after a package this PC missed, the
+          // controller ran a step on the old set-point, so the trajectory goes on from there
+          // instead of jumping ahead (a two-period jump at full joint speed is a servo target
+          // the controller refuses with a protective stop).
+          dt = std::min(dt, rtde_->period_s());
           m->prev = s->timestamp;
-          m->t_traj += dt * s->SpeedFraction();
+          m->t_sched += dt * s->SpeedFraction();
+          m->t_traj = m->t_sched;
+          // At most 1.4 periods of trajectory time beyond the set-point the program last took
+          // (it reports the sequence it consumed): after this PC answered late, two set-points
+          // written between two of the program's reads would otherwise make the controller
+          // jump two periods at once (at full joint speed a servo target it refuses with a
+          // protective stop); with the margin the set-points catch up with the schedule within
+          // a few steps. (With the slider below 1 a servoj takes 1/slider steps and the
+          // trajectory advances one period between two reads, inside the cap.)
+          if (s->output_int.size() > 1) {
+            const int32_t consumed = s->output_int[1];
+            while (!m->sent.empty() && m->sent.front().first != consumed &&
+                   std::find_if(m->sent.begin(), m->sent.end(),
+                                [&](const auto& e) { return e.first == consumed; }) != m->sent.end()) {
+              m->sent.pop_front();
+            }
+            if (!m->sent.empty() && m->sent.front().first == consumed) {
+              m->t_traj = std::min(m->t_sched, m->sent.front().second + kCatchUp * rtde_->period_s());
+            }
+          }
         }
         if (!m->done) {
           const double elapsed = s->timestamp - m->t0;
@@ -298,6 +330,10 @@ void UrMotionDriver::ControlLoop() {
     }
     try {
       SendCommand(cmd, q);
+      if (m && !m->done && cmd == UrControlCommand::kServo) {
+        m->sent.emplace_back(sequence_, m->t_traj);
+        if (m->sent.size() > 256) m->sent.pop_front();
+      }
     } catch (const RtdeError& e) {
       link_failure_ = std::string("RTDE connection lost: ") + e.what();
       if (m && !m->done) {

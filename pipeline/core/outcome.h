@@ -30,6 +30,7 @@ inline constexpr std::array<OutcomeInfo, 15> kOutcomeInfo = {{
     {"sim_unstable", "the simulation became invalid (NaN, blow-up, MuJoCo instability)"},
     {"unsettled", "the seeded scene did not come to rest before the pick (the record names the object)"},
     {"error", "the trial could not run: its worker died or an internal error (the message says why)"},
+    {"dry_run", "the real backend planned and checked every motion without moving (no --execute); not scored"},
 }};
 
 // The outcome names alone, in the order above.
