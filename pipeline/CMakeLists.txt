@@ -19,6 +19,7 @@ pickbench_module(perception DEPS pickbench_robot pickbench_pcl)
 pickbench_module(pick DEPS pickbench_perception)
 pickbench_module(results DEPS pickbench_core)
 pickbench_module(campaign DEPS pickbench_pick pickbench_results)
+pickbench_module(validation DEPS pickbench_campaign Ceres::ceres)
 
 # The build's version in the trial records: the project version and, in a git checkout,
 # `git describe` at configure time.
@@ -30,4 +31,4 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/campaign/records.cc PROP
 
 # Everything of pipeline/ in one name, for backends and tools.
 add_library(pickbench_pipeline INTERFACE)
-target_link_libraries(pickbench_pipeline INTERFACE pickbench_campaign)
+target_link_libraries(pickbench_pipeline INTERFACE pickbench_campaign pickbench_validation)

@@ -29,6 +29,7 @@ CommandRunner AddPickCommand(CLI::App& app);
 CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
+CommandRunner AddValidateCommand(CLI::App& app);    // validate (tools/validate_command.cc)
 
 // --- shared by the commands ---
 

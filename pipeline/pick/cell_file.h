@@ -11,6 +11,7 @@
 
 #include "pipeline/core/config.h"
 #include "pipeline/pick/pick_config.h"
+#include "pipeline/pick/validation_config.h"
 #include "pipeline/robot/cell.h"
 
 namespace pb {
@@ -24,6 +25,7 @@ struct CellConfig {
   GripperConfig gripper;
   PickConfig pick;
   SafetyConfig safety;
+  ValidationConfig validation;  // what `pickbench validate` checks (pick/validation_config.h)
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -36,6 +38,7 @@ struct CellConfig {
     v("gripper", gripper);
     v("pick", pick);
     v("safety", safety);
+    v("validation", validation);
   }
 };
 
