@@ -81,6 +81,8 @@ int RunValidate(const ValidateOptions& opt) {
   if (!opt.sim_stride.empty()) OverrideConfig(cell.validation, "--sim-stride", "sim_stride", opt.sim_stride);
   res.cell_name = cell.name;
   const PickCell pc = MakePickCell(cell);
+  std::printf("cell %s: observe_q [%.6f, %.6f, %.6f, %.6f, %.6f, %.6f] rad\n", cell.name.c_str(), pc.observe_q[0],
+              pc.observe_q[1], pc.observe_q[2], pc.observe_q[3], pc.observe_q[4], pc.observe_q[5]);
   std::filesystem::path suite = opt.suite.empty() ? cell.validation.suite : opt.suite;
   if (!suite.empty() && !std::filesystem::exists(suite)) throw InputError("suite " + suite.string() + ": no such file");
   if (!suite.empty() && !IsSuiteFile(suite)) throw InputError(suite.string() + ": not a suite file (no top-level scenarios:)");

@@ -190,6 +190,8 @@ ReachMap MakeReachMap(const PickCell& cell, const CellConfig& config, const Vali
   m.headings = object.shape == Shape::kSphere ? 1 : config.validation.headings;
   const std::size_t n = m.xs.size() * m.ys.size() * m.headings;
   m.samples.resize(n);
+  PickConfig pick = config.pick;
+  pick.max_branches = std::min(pick.max_branches, config.validation.max_branches);
   std::atomic<std::size_t> next{0};
   std::mutex error_mutex;
   std::exception_ptr error;
@@ -198,7 +200,7 @@ ReachMap MakeReachMap(const PickCell& cell, const CellConfig& config, const Vali
       for (std::size_t i = next++; i < n; i = next++) {
         const std::size_t k = i % m.headings, cellix = i / m.headings;
         Placement at{m.xs[cellix % m.xs.size()], m.ys[cellix / m.xs.size()], M_PI * k / m.headings};
-        m.samples[i] = CheckPlacement(cell, config.pick, object, pose, at, config.validation.max_handles);
+        m.samples[i] = CheckPlacement(cell, pick, object, pose, at, config.validation.max_handles);
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(error_mutex);
