@@ -204,7 +204,7 @@ cv::Mat DrawReachMap(const ReachMap& map, const PickCell& cell, const std::vecto
   text("ring: simulated pick succeeded");
   text("cross: simulated pick failed");
   ly += 10;
-  text("unreachable, cause (cells):");
+  text("unreachable, cause (samples):");
   for (const auto& [letter, cause] : legend) {
     int n = 0;
     for (const auto& [c, k] : map.Causes())

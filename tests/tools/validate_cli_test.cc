@@ -33,6 +33,7 @@ CliRun Pickbench(const std::string& args) {
 // The default cell with a coarse grid and one simulated pick per map.
 std::string CoarseCell(const std::string& extra_rack = "") {
   std::string text = ReadInputFile(DefaultCellPath(), "cell");
+  text = text.substr(0, text.find("\nvalidation:"));  // the default cell's own section, replaced below
   if (!extra_rack.empty()) {
     const auto at = text.find("rack:\n");
     text.insert(at + 6, extra_rack);
@@ -71,7 +72,9 @@ TEST(ValidateCli, ACellTheArmCannotReachIsNoGo) {
   const auto at = text.find("xyz: [0.80, 0.0, 0.0]");
   ASSERT_NE(at, std::string::npos);
   text.replace(at, 21, "xyz: [2.00, 0.0, 0.0]");
-  text += "robot:\n  observe_q: [3.14159, -2.0, 1.9, -1.5, -1.5708, 0.0]\n";
+  const auto q = text.find("  # observe_q:");
+  ASSERT_NE(q, std::string::npos);
+  text.insert(q, "  observe_q: [2.504672, -2.135533, 2.714638, -3.069159, -1.039078, -0.368960]\n");
   WriteFile(dir / "cell.yaml", text);
   const CliRun r = Pickbench("validate " + (dir / "cell.yaml").string() + " --sim-stride 0 --out " + (dir / "out").string());
   // The far cell's observe pose may itself be out of reach (bad input) - then the message names it.
@@ -88,7 +91,8 @@ TEST(ValidateCli, BadInputExitsTwoNamingWhat) {
   CliRun r = Pickbench("validate " + (dir / "missing.yaml").string() + " --out " + (dir / "o1").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
-  WriteFile(dir / "typo.yaml", ReadInputFile(DefaultCellPath(), "cell") + "\nvalidation:\n  headngs: 3\n");
+  const std::string base = ReadInputFile(DefaultCellPath(), "cell");
+  WriteFile(dir / "typo.yaml", base.substr(0, base.find("\nvalidation:")) + "\nvalidation:\n  headngs: 3\n");
   r = Pickbench("validate " + (dir / "typo.yaml").string() + " --out " + (dir / "o2").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("headngs"), std::string::npos) << r.output;

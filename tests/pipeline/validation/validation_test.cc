@@ -156,7 +156,8 @@ TEST(ValidateCamera, AViewWithoutTheRackIsBadInput) {
 
 TEST(ValidateConfig, CellFilesReadTheValidationSection) {
   const auto dir = testing::ScratchDir("validate_config");
-  const std::string base = ReadInputFile(DefaultCellPath(), "cell");
+  std::string base = ReadInputFile(DefaultCellPath(), "cell");
+  base = base.substr(0, base.find("\nvalidation:"));  // the default cell's own section
   WriteFile(dir / "ok.yaml", base + "\nvalidation:\n  grid_step: 0.05\n  objects:\n    - {name: can, shape: cylinder, radius: 0.04, height: 0.12}\n");
   const CellConfig c = LoadCell(dir / "ok.yaml");
   ASSERT_EQ(c.validation.objects.size(), 1u);
