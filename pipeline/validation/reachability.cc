@@ -110,7 +110,7 @@ std::string CauseOf(const std::string& reason) {
   if (std::regex_search(reason, m, kPair)) return m[1].str() + " vs " + m[2].str();
   // Drop the numbers: "width 120 mm outside ..." and "... (0.3 mm)" vary per handle.
   std::string s = reason.substr(0, reason.find('('));
-  s = std::regex_replace(s, std::regex(R"([-+]?[0-9]+(\.[0-9]+)?(e[-+]?[0-9]+)?)"), "#");
+  s = std::regex_replace(s, std::regex(R"([0-9]+(\.[0-9]+)?(e[-+]?[0-9]+)?)"), "#");
   while (!s.empty() && (s.back() == ' ' || s.back() == ':')) s.pop_back();
   return s.empty() ? "unknown" : s;
 }
