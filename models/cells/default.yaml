@@ -57,8 +57,6 @@ safety:
   workspace_min: [-1.5, -1.5, -0.9]   # m, flange box in the base frame
   workspace_max: [1.5, 1.5, 1.5]
 
-validation:             # what `pickbench validate` checks (scenarios/README.md, "validation")
-  grid_step: 0.05       # m over the bin floor
-  headings: 2           # per grid point, over [0, pi)
-  max_handles: 16       # oracle handles per sample (the pick cycle tries pick.max_handles)
-  sim_stride: 3         # a simulated pick at every 3rd grid point
+
+# validation: what `pickbench validate` checks (test objects, grid, thresholds); the defaults
+# (scenarios/README.md, "validation") apply.

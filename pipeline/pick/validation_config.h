@@ -63,10 +63,15 @@ inline std::vector<ValidationObject> DefaultValidationObjects() {
 
 struct ValidationConfig {
   std::vector<ValidationObject> objects = DefaultValidationObjects();
-  double grid_step = 0.04;   // m, between grid points over the bin floor
-  int headings = 4;          // headings per grid point, evenly over [0, pi) (a sphere: 1)
+  double grid_step = 0.05;   // m, between grid points over the bin floor
+  int headings = 2;          // headings per grid point, evenly over [0, pi) (a sphere: 1)
   int sim_stride = 3;        // a simulated pick at every sim_stride-th grid point (heading 0); 0: none
-  int max_handles = 40;      // oracle handles tried per grid cell, best first
+  // Oracle handles tried per sample, best first, and IK branches of each staging pose: fewer
+  // than the pick cycle's (pick.max_handles, pick.max_branches) so that a map takes seconds;
+  // the map can then only call a sample unreachable that the pick cycle would reach, never
+  // the other way round (the simulated picks measure how often).
+  int max_handles = 16;
+  int max_branches = 2;
   // Go/no-go thresholds.
   double min_pickable = 0.5;           // fraction of the floor pickable, per object pose
   double min_sim_agreement = 0.8;      // simulated picks that succeed where the map says feasible
@@ -83,6 +88,7 @@ struct ValidationConfig {
     v("headings", headings, Between(1, 36));
     v("sim_stride", sim_stride, Between(0, 100));
     v("max_handles", max_handles, Between(1, 10000));
+    v("max_branches", max_branches, Between(1, 8));
     v("min_pickable", min_pickable, Between(0.0, 1.0));
     v("min_sim_agreement", min_sim_agreement, Between(0.0, 1.0));
     v("max_depth_residual", max_depth_residual, Above(0.0));

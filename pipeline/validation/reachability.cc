@@ -52,11 +52,6 @@ std::shared_ptr<const std::vector<Eigen::Vector3d>> SurfacePoints(const Validati
   return pts;
 }
 
-// IK branches of each staging pose a map sample tries (the pick cycle: pick.max_branches, 8),
-// so that a map takes seconds; with validation.max_handles below pick.max_handles, the map can
-// only call a sample unreachable that the pick cycle would reach, never the other way round
-// (the simulated picks measure how often).
-constexpr int kMapMaxBranches = 2;
 
 }  // namespace
 
@@ -197,7 +192,7 @@ ReachMap MakeReachMap(const PickCell& cell, const CellConfig& config, const Vali
   const std::size_t n = m.xs.size() * m.ys.size() * m.headings;
   m.samples.resize(n);
   PickConfig pick = config.pick;
-  pick.max_branches = std::min(pick.max_branches, kMapMaxBranches);
+  pick.max_branches = std::min(pick.max_branches, config.validation.max_branches);
   std::atomic<std::size_t> next{0};
   std::mutex error_mutex;
   std::exception_ptr error;
