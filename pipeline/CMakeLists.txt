@@ -16,6 +16,8 @@ target_include_directories(pickbench_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(pickbench_core PUBLIC PICKBENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 pickbench_module(robot DEPS pickbench_core)
 pickbench_module(perception DEPS pickbench_robot pickbench_pcl)
+# The seed planners' fits (quadric_handles' nothing, +refine's primitives) use Ceres; only here.
+target_link_libraries(pickbench_perception PRIVATE Ceres::ceres)
 pickbench_module(pick DEPS pickbench_perception)
 pickbench_module(results DEPS pickbench_core)
 pickbench_module(campaign DEPS pickbench_pick pickbench_results)

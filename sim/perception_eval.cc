@@ -15,9 +15,14 @@
 
 #include "pipeline/core/check.h"
 #include "pipeline/core/image_io.h"
+#include "pipeline/perception/antipodal_segments_planner.h"
+#include "pipeline/perception/handle_overlay.h"
 #include "pipeline/pick/pick_cycle.h"
 #include "pipeline/perception/gmm_handles_planner.h"
+#include "pipeline/perception/quadric_handles_planner.h"
+#include "pipeline/perception/refine_stage.h"
 #include "pipeline/perception/histogram_detector.h"
+#include "pipeline/perception/planner_error.h"
 #include "pipeline/perception/truth_box_detector.h"
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
@@ -307,15 +312,31 @@ std::string Slug(const std::string& s) {
 }  // namespace
 
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options) {
-  PB_CHECK(!options.use_gmm.empty(), "eval-perception: no variant to run");
+  PB_CHECK(!options.use_gmm.empty() || !options.planners.empty(), "eval-perception: no variant to run");
+  // The variants: the given planners, else gmm_handles with the GMM stage on and/or off.
+  std::vector<EvalPlanner> variants = options.planners;
   std::shared_ptr<const GmmModelSet> models;
-  if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
-    if (!std::filesystem::exists(suite.gmm_model))
-      throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
-                       suite.file.string() + " first");
-    models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+  if (variants.empty()) {
+    if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
+      if (!std::filesystem::exists(suite.gmm_model))
+        throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
+                         suite.file.string() + " first");
+      models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+    }
+    for (bool use_gmm : options.use_gmm)
+      variants.push_back({use_gmm ? "gmm_handles" : "gmm_handles_nogmm", [&, use_gmm](const EvalFrame& f) {
+                            GmmHandlesConfig cfg;
+                            cfg.detector = options.detector;
+                            cfg.detector_options.instance_ids = f.instance_ids;
+                            cfg.detector_options.histogram_model = suite.histogram_model;
+                            cfg.use_gmm = use_gmm;
+                            cfg.gmm_model = suite.gmm_model;
+                            return std::unique_ptr<GraspPlanner>(
+                                std::make_unique<GmmHandlesPlanner>(cfg, use_gmm ? models : nullptr));
+                          }});
   }
-  std::vector<std::vector<PerceptionSample>> samples(options.use_gmm.size());
+  std::vector<std::vector<PerceptionSample>> samples(variants.size());
+  std::vector<std::string> names(variants.size());
   std::filesystem::create_directories(options.out_dir / "images");
   const GripperSpec gripper;
   int frames = 0, images = 0;
@@ -325,14 +346,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
     // Images: the first frames of each kind.
     const bool draw = f.kind == "single" ? images < options.images / 2
                                           : images < options.images;
-    for (std::size_t v = 0; v < options.use_gmm.size(); ++v) {
-      GmmHandlesConfig cfg;
-      cfg.detector = options.detector;
-      cfg.detector_options.instance_ids = f.instance_ids;
-      cfg.detector_options.histogram_model = suite.histogram_model;
-      cfg.use_gmm = options.use_gmm[v];
-      cfg.gmm_model = suite.gmm_model;
-      GmmHandlesPlanner planner(cfg, cfg.use_gmm ? models : nullptr);
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const std::unique_ptr<GraspPlanner> planner = variants[v].make(f);
+      names[v] = planner->name();
       for (std::size_t k = 0; k < f.targets.size(); ++k) {
         const EvalTarget& t = f.targets[k];
         PerceptionSample s;
@@ -343,13 +359,25 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         s.true_shape = t.shape;
         std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
         const double p0 = WallSeconds();
-        const PlanResult r = planner.Plan(f.frame, t.name, gripper, rng);
+        PlanResult r;
+        try {
+          r = planner->Plan(f.frame, t.name, gripper, rng);
+        } catch (const PlannerError& e) {  // an external planner failed: this target, not the run
+          r.reason = std::string("planner_error: ") + e.what();
+        }
         s.total_seconds = WallSeconds() - p0;
         s.stage_seconds = r.stage_seconds;
         s.detected = r.target_detected;
         s.detected_shape = r.detected_shape;
         s.primitive_ok = r.detected_shape == t.shape;
         s.handles = static_cast<int>(r.handles.size());
+        for (const auto& o : f.truth)
+          if (o.name == t.name && !r.handles.empty())
+          {
+            const GraspHandle& h = r.handles.front();
+            const Eigen::Vector3d d = o.X_BO.translation() - h.position();
+            s.centroid_offset = (d - d.dot(h.approach()) * h.approach()).norm();
+          }
         if (r.handles.empty()) {
           s.reason = r.reason;
         } else if (auto bad = CheckHandleAgainstTruth(r.handles.front(), t.name, f.truth, gripper)) {
@@ -359,13 +387,35 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         }
         samples[v].push_back(s);
         if (draw && (f.kind == "single" || k < 2)) {
-          const auto& d = planner.last_debug();
           cv::Mat panel;
-          cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
-                                           DrawHandles(f.frame, d)}, panel);
+          if (const auto* gmm = dynamic_cast<const GmmHandlesPlanner*>(planner.get())) {
+            const auto& d = gmm->last_debug();
+            cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
+                                             DrawHandles(f.frame, d)}, panel);
+          } else if (const auto* quad = dynamic_cast<const QuadricHandlesPlanner*>(planner.get())) {
+            panel = DrawQuadricHandles(f.frame, quad->last_debug(), r.handles);
+          } else if (const auto* anti = dynamic_cast<const AntipodalSegmentsPlanner*>(planner.get())) {
+            panel = DrawAntipodalSegments(f.frame, anti->last_debug(), r.handles);
+          } else {
+            RgbdFrame canvas = f.frame;
+            canvas.rgb = f.frame.rgb.clone();
+            // The refine stage's prompt segments, tinted.
+            if (const auto* ref = dynamic_cast<const RefinePlanner*>(planner.get()))
+              for (const auto& region : ref->last_debug().regions)
+                for (int idx : region.pixels) {
+                  cv::Vec3b& px = canvas.rgb.at<cv::Vec3b>(idx / canvas.rgb.cols, idx % canvas.rgb.cols);
+                  px = cv::Vec3b(static_cast<uchar>(0.5 * px[0] + 100), static_cast<uchar>(0.5 * px[1]),
+                                 static_cast<uchar>(0.5 * px[2] + 100));
+                }
+            for (int i = std::min<int>(5, static_cast<int>(r.handles.size())) - 1; i >= 0; --i)
+              canvas.rgb = DrawHandle(canvas, r.handles[static_cast<std::size_t>(i)], gripper,
+                                      i == 0 ? planner->name() : "",
+                                      i == 0 ? cv::Scalar(0, 255, 255) : cv::Scalar(0, 150, 150));
+            panel = canvas.rgb;
+          }
           const auto file = options.out_dir / "images" /
                             (f.kind + "_" + std::to_string(f.index) + "_" + Slug(t.name) + "_" +
-                             planner.name() + ".png");
+                             Slug(planner->name()) + ".png");
           WriteRgbPng(file, panel);
         }
       }
@@ -376,20 +426,22 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                    f.kind.c_str(), f.pose.c_str(), f.targets.size(), WallSeconds() - t0);
   });
   std::vector<nlohmann::json> summaries;
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
-    summaries.push_back(SummarizePerception(samples[v], options.use_gmm[v] ? "gmm_handles" : "gmm_handles_nogmm"));
+  for (std::size_t v = 0; v < variants.size(); ++v)
+    summaries.push_back(SummarizePerception(samples[v], names[v].empty() ? variants[v].name : names[v]));
   nlohmann::json all = {{"suite", suite.name}, {"suite_file", suite.file.string()},
                         {"detector", options.detector}, {"noise", suite.noise},
                         {"frames", frames}, {"wall_s", WallSeconds() - t0},
                         {"variants", summaries}};
   nlohmann::json raw = nlohmann::json::array();
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
+  for (std::size_t v = 0; v < variants.size(); ++v)
     for (const auto& s : samples[v])
       raw.push_back({{"variant", summaries[v]["variant"]}, {"kind", s.kind}, {"pose", s.pose},
                      {"frame", s.frame}, {"object", s.object},
                      {"true_shape", ToString(s.true_shape)}, {"detected_shape", ToString(s.detected_shape)},
                      {"detected", s.detected}, {"P", s.primitive_ok}, {"H", s.handle_ok},
-                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3}});
+                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3},
+                     {"centroid_offset_mm", std::isfinite(s.centroid_offset) ? nlohmann::json(s.centroid_offset * 1e3)
+                                                                              : nlohmann::json()}});
   all["samples"] = raw;
   std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
   std::ofstream md(options.out_dir / "perception.md");
@@ -469,6 +521,14 @@ nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
           {"H", n ? static_cast<double>(h) / n : 0.0}};
     }
   }
+  // Distance of the target's centre from the best handle's approach axis, per kind.
+  for (const char* kind : {"single", "clutter"}) {
+    std::vector<double> d;
+    for (const auto& s : samples)
+      if (s.kind == kind && std::isfinite(s.centroid_offset)) d.push_back(s.centroid_offset * 1e3);
+    j["centroid_offset_mm"][kind] = {{"n", d.size()}, {"median", d.empty() ? 0.0 : Percentile(d, 50)},
+                                     {"p95", d.empty() ? 0.0 : Percentile(d, 95)}};
+  }
   // Latency per stage and in all.
   std::map<std::string, std::vector<double>> stage;
   std::vector<std::string> order;
@@ -526,6 +586,13 @@ std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries) {
         md << " | " << pct(t[sh]["P"].get<double>()) << " | " << pct(t[sh]["H"].get<double>());
       md << " | " << t["box"]["n"].get<int>() << "/" << t["cylinder"]["n"].get<int>() << "/"
          << t["sphere"]["n"].get<int>() << " |\n";
+    }
+    if (s.contains("centroid_offset_mm")) {
+      md << "\nTarget's centre from the best handle's approach axis, mm (median / 95th percentile): single "
+         << s["centroid_offset_mm"]["single"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["single"]["p95"].get<double>() << ", clutter "
+         << s["centroid_offset_mm"]["clutter"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["clutter"]["p95"].get<double>() << "\n";
     }
     md << "\n### Latency per frame and target, ms\n\n| stage | median | 95th percentile |\n|---|---|---|\n";
     md << std::setprecision(2);

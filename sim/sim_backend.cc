@@ -57,7 +57,7 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world, co
     if (before > pushed) pushed = before, pushed_name = scene.objects()[i].name;
   }
   // Failures decided before anything touched the objects, or by the backend itself.
-  for (const char* early : {"no_detection", "no_grasp", "unreachable", "stopped", "fault"})
+  for (const char* early : {"no_detection", "no_grasp", "planner_error", "unreachable", "stopped", "fault"})
     if (cycle.failure == early) return early;
   if (cycle.failure == "collision" || world.collision) return "collision";
   if (pushed > cfg.push_limit) {

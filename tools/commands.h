@@ -30,6 +30,7 @@ CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
 CommandRunner AddValidateCommand(CLI::App& app);    // validate (tools/validate_command.cc)
+CommandRunner AddTrainAntipodalCommand(CLI::App& app);  // train-antipodal
 
 // --- shared by the commands ---
 

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   const std::vector<pb::CommandRunner> commands = {
       pb::AddRenderCommand(app),      pb::AddPickCommand(app),    pb::AddRunCommands(app),
       pb::AddPerceptionCommands(app), pb::AddPlannersCommand(app),
-      pb::AddValidateCommand(app)};
+      pb::AddValidateCommand(app), pb::AddTrainAntipodalCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

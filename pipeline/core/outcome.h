@@ -14,10 +14,11 @@ struct OutcomeInfo {
   const char* meaning;
 };
 
-inline constexpr std::array<OutcomeInfo, 14> kOutcomeInfo = {{
+inline constexpr std::array<OutcomeInfo, 15> kOutcomeInfo = {{
     {"success", "the target rose at least scoring.min_lift, left the bin and was held between both pads after the hold"},
     {"no_detection", "the planner did not find the target in the frame"},
     {"no_grasp", "the planner found the target but returned no handle"},
+    {"planner_error", "the planner failed: an external planner timed out, crashed, or replied malformed or out-of-range output (the message is the planner's)"},
     {"unreachable", "no handle had reachable, collision-free motions (IK, joint limits, clearance to the cell)"},
     {"collision", "the robot touched the cell or pushed a neighbour beyond scoring.push_limit before the close"},
     {"missed", "the fingers closed on nothing"},
@@ -40,7 +41,7 @@ inline constexpr std::array<const char*, kOutcomeInfo.size()> kOutcomes = [] {
 
 // Declutter picks with these outcomes found no grasp to execute: they end the round (VGN's
 // "no grasp found") and are not grasp attempts.
-inline constexpr std::array<const char*, 4> kNoAttemptOutcomes = {"no_detection", "no_grasp",
+inline constexpr std::array<const char*, 5> kNoAttemptOutcomes = {"no_detection", "no_grasp", "planner_error",
                                                                   "unreachable", "error"};
 
 inline bool IsOutcome(std::string_view name) {

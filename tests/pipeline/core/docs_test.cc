@@ -1,5 +1,5 @@
-// The README documents what the code defines: every outcome of the one list has its row in the
-// README's outcome table, with the meaning the code gives it.
+// The README documents what the code defines (tools/outcome_table.py writes the table): every
+// outcome of the one list has its row in the README's outcome table, with the code's meaning.
 #include <gtest/gtest.h>
 
 #include <string>
