@@ -18,7 +18,6 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(assimp REQUIRED)
 find_package(tinyxml2 REQUIRED)
-find_package(Ceres REQUIRED)  # pipeline/validation: the camera pose fit
 find_package(benchmark REQUIRED)
 find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
