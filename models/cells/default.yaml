@@ -64,3 +64,6 @@ safety:
 
 # real: the real cell's connections for --backend real (controller, gripper, camera); there is
 # no default address. models/cells/twin.yaml has the loopback twin's; keys in drivers/README.md.
+
+# validation: what `pickbench validate` checks (test objects, grid, thresholds); the defaults
+# (scenarios/README.md, "validation") apply.

@@ -11,6 +11,7 @@
 
 #include "pipeline/core/config.h"
 #include "pipeline/pick/pick_config.h"
+#include "pipeline/pick/validation_config.h"
 #include "pipeline/robot/cell.h"
 #include "pipeline/robot/real_config.h"
 
@@ -26,6 +27,7 @@ struct CellConfig {
   PickConfig pick;
   SafetyConfig safety;
   RealConfig real;  // the real cell's connections (--backend real); no defaults for addresses
+  ValidationConfig validation;  // what `pickbench validate` checks (pick/validation_config.h)
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -39,6 +41,7 @@ struct CellConfig {
     v("pick", pick);
     v("safety", safety);
     v("real", real);
+    v("validation", validation);
   }
 };
 
