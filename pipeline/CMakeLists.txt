@@ -18,6 +18,9 @@ pickbench_module(robot DEPS pickbench_core)
 pickbench_module(perception DEPS pickbench_robot pickbench_pcl)
 pickbench_module(pick DEPS pickbench_perception)
 pickbench_module(results DEPS pickbench_core)
+# three.js for the 3D views (tools/setup installs it there with npm; not in the repository).
+target_compile_definitions(pickbench_results PRIVATE PICKBENCH_SOURCE_WEB_DIR="${PROJECT_SOURCE_DIR}/build/web"
+  PICKBENCH_BINARY_WEB_DIR="${PROJECT_BINARY_DIR}/web")
 pickbench_module(campaign DEPS pickbench_pick pickbench_results)
 
 # The build's version in the trial records: the project version and, in a git checkout,

@@ -13,12 +13,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/campaign/object_library.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/image_io.h"
 #include "pipeline/pick/pick_cycle.h"
 #include "pipeline/perception/gmm_handles_planner.h"
 #include "pipeline/perception/histogram_detector.h"
 #include "pipeline/perception/truth_box_detector.h"
+#include "pipeline/perception/planner_registry.h"
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
 #include "sim/renderer.h"
@@ -51,6 +54,23 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   return s;
 }
 
+PerceptionSuite PerceptionSuiteForScenario(const std::filesystem::path& scenario, const std::filesystem::path& gmm) {
+  PerceptionSuite s;
+  s.file = scenario;
+  s.name = scenario.stem().string();
+  s.library = scenario.lexically_normal();
+  s.gmm_model = gmm.empty() ? ScenarioModelsDir(scenario) / (s.name + "_gmm.json") : gmm.lexically_normal();
+  s.histogram_model = s.gmm_model;
+  s.histogram_model.replace_filename(s.gmm_model.stem().string() + "_histogram.json");
+  (void)LoadScenario(scenario);  // bad input is reported before any frame is rendered
+  return s;
+}
+
+bool IsPerceptionSuiteFile(const std::filesystem::path& file) {
+  const YAML::Node root = ParseYamlText(ReadConfigFile(file, "suite or scenario"), file);
+  return root.IsMap() && root["library"].IsDefined();
+}
+
 namespace {
 
 // A mesh has no primitive shape to detect.
@@ -66,7 +86,7 @@ std::uint64_t FrameSeed(std::uint64_t suite_seed, FramePurpose purpose, int kind
 
 // Settles `scenario` with `seed`, renders the wrist camera with the suite's noise.
 EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
-                           const PerceptionSuite& suite) {
+                           const PerceptionSuite& suite, bool meshes_are_targets) {
   auto scene = SimScene::Build(scenario);
   SimState state(scene);
   PlaceAndSettle(state, seed);
@@ -83,15 +103,19 @@ EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
     const SceneObject& o = scene->objects()[k];
     f.instance_ids[o.name] = static_cast<int>(k) + 1;
     const ObjectTruth& t = f.truth[k];
-    if (t.visible_pixels >= suite.min_visible_pixels && ToPrimitive(o.shape) != Shape::kUnknown)
+    // A mesh has no primitive shape to score, but training takes its pixels like any other's.
+    if (t.visible_pixels >= suite.min_visible_pixels && (meshes_are_targets || ToPrimitive(o.shape) != Shape::kUnknown))
       f.targets.push_back({o.name, ToPrimitive(o.shape), static_cast<int>(k) + 1, t.visible_pixels});
   }
   return f;
 }
 
-Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int pose) {
+// One object alone: an explicit one as it is, a library entry drawn by the frame's seed (so that
+// training sees the sizes and colours its draws take).
+Scenario SingleObjectScenario(const Scenario& library, const CandidateEntry& candidate, int pose, std::uint64_t seed) {
   Scenario s = library;
-  ObjectConfig o = library.objects[object];
+  std::mt19937_64 rng = DeriveRng(seed, RngStream::kObjects);
+  ObjectConfig o = candidate.entry ? DrawEntry(*candidate.entry, rng) : candidate.object;
   o.pose.reset();
   s.objects = {o};
   s.target = o.name;
@@ -105,7 +129,8 @@ Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int p
   return s;
 }
 
-Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed) {
+Scenario ClutterScenario(const Scenario& library_in, int count, std::uint64_t seed) {
+  const Scenario library = ScenarioForSeed(library_in, seed);  // the seed's library draws
   Scenario s = library;
   const int n = static_cast<int>(library.objects.size());
   if (count > 0 && count < n) {
@@ -127,15 +152,21 @@ Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed)
 }  // namespace
 
 void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
-                       const std::function<void(const EvalFrame&)>& visit) {
+                       const std::function<void(const EvalFrame&)>& visit, const std::set<std::string>* only) {
   const Scenario library = LoadScenario(suite.library);
-  const int n = static_cast<int>(library.objects.size());
+  const bool train = purpose == FramePurpose::kTrain;
+  // Every object the library can show: its own and every entry its draws can pick.
+  std::vector<CandidateEntry> candidates;
+  for (auto& c : CandidateEntries(library))
+    if (!only || only->count(c.object.name)) candidates.push_back(std::move(c));
+  const int n = static_cast<int>(candidates.size());
   const int singles = purpose == FramePurpose::kEvaluate ? suite.single_poses
                                                          : (frames_per_object + 1) / 2;
   for (int oi = 0; oi < n; ++oi) {
     for (int p = 0; p < singles; ++p) {
-      const Scenario s = SingleObjectScenario(library, static_cast<std::size_t>(oi), p);
-      EvalFrame f = RenderSuiteFrame(s, FrameSeed(suite.seed, purpose, 1, oi, p), suite);
+      const std::uint64_t seed = FrameSeed(suite.seed, purpose, 1, oi, p);
+      const Scenario s = SingleObjectScenario(library, candidates[oi], p, seed);
+      EvalFrame f = RenderSuiteFrame(s, seed, suite, train);
       f.kind = "single";
       f.pose = p % 2 == 0 ? "upright" : "lying";
       f.index = oi * singles + p;
@@ -145,7 +176,7 @@ void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int f
   if (purpose == FramePurpose::kEvaluate) {
     for (int i = 0; i < suite.clutter_frames; ++i) {
       const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
-      EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+      EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite, false);
       f.kind = "clutter";
       f.pose = "pile";
       f.index = i;
@@ -156,16 +187,19 @@ void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int f
   // Training: cluttered frames until every object was visible in its share of them (a cap
   // keeps an object that hides under the others from looping for ever).
   const int want = frames_per_object - singles;
-  if (want <= 0 || n < 2) return;
+  const int in_scene = static_cast<int>(CandidateEntries(library).size());
+  if (want <= 0 || in_scene < 2 || n == 0) return;
   std::map<std::string, int> seen;
-  const int per_frame = suite.clutter_objects > 0 ? std::min(suite.clutter_objects, n) : n;
-  const int cap = 3 * (want * n + per_frame - 1) / per_frame + 3;
+  const int per_frame = suite.clutter_objects > 0 ? std::min(suite.clutter_objects, in_scene) : in_scene;
+  // A library draw shows a candidate in only some frames: the cap grows with the candidates the
+  // scene could show, not only those wanted.
+  const int cap = 3 * (want * in_scene + per_frame - 1) / per_frame + 3;
   for (int i = 0; i < cap; ++i) {
     bool done = true;
-    for (const auto& o : library.objects) done = done && seen[o.name] >= want;
+    for (const auto& c : candidates) done = done && seen[c.object.name] >= want;
     if (done) break;
     const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
-    EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+    EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite, true);
     f.kind = "clutter";
     f.pose = "pile";
     f.index = i;
@@ -258,11 +292,13 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
   HistogramDetectorModel histograms;
   int frames = 0;
   const double t0 = WallSeconds();
+  const std::set<std::string>* only = options.only.empty() ? nullptr : &options.only;
   ForEachSuiteFrame(suite, FramePurpose::kTrain, options.frames_per_object, [&](const EvalFrame& f) {
     ++frames;
     TruthBoxDetector detector(f.instance_ids);
     for (std::size_t k = 0; k < f.targets.size(); ++k) {
       const EvalTarget& t = f.targets[k];
+      if (only && !only->count(t.name)) continue;
       std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
       const DetectResult det = detector.Detect(f.frame, t.name, rng);
       if (!det.detection) continue;
@@ -274,8 +310,18 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
     }
     if (options.progress && frames % 25 == 0)
       std::fprintf(stderr, "train-gmm: %d frames rendered (%.0f s)\n", frames, WallSeconds() - t0);
-  });
-  const GmmModelSet models = trainer.TrainAll();
+  }, only);
+  GmmModelSet models = trainer.TrainAll();
+  // Each model records the object it was trained on, so that another object of the same name
+  // is never served by it (pipeline/campaign/model_check.h).
+  for (const CandidateEntry& c : CandidateEntries(LoadScenario(suite.library)))
+    if (auto it = models.objects.find(c.object.name); it != models.objects.end()) it->second.appearance = c.object.appearance;
+  if (only)
+    for (const auto& name : *only)
+      if (!models.objects.count(name))
+        throw InputError(suite.file.string() + ": train-gmm: object '" + name +
+                         "' was never visible enough to be trained on (at least " +
+                         std::to_string(suite.min_visible_pixels) + " pixels)");
   const auto gmm_out = options.gmm_out.empty() ? suite.gmm_model : options.gmm_out;
   const auto hist_out = options.histogram_out.empty() ? suite.histogram_model : options.histogram_out;
   if (!gmm_out.parent_path().empty()) std::filesystem::create_directories(gmm_out.parent_path());
@@ -307,7 +353,15 @@ std::string Slug(const std::string& s) {
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options) {
   PB_CHECK(!options.use_gmm.empty(), "eval-perception: no variant to run");
   std::shared_ptr<const GmmModelSet> models;
-  if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
+  std::shared_ptr<const HistogramDetectorModel> histograms;
+  if (!options.model_dirs.empty()) {
+    // --models: the folders' models, the one trained on each object of the library serving it.
+    std::map<std::string, std::string> appearances;
+    for (const CandidateEntry& c : CandidateEntries(LoadScenario(suite.library)))
+      appearances[c.object.name] = c.object.appearance;
+    models = LoadGmmModels(options.model_dirs, appearances);
+    if (options.detector == "histogram") histograms = LoadHistogramModels(options.model_dirs);
+  } else if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
     if (!std::filesystem::exists(suite.gmm_model))
       throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
                        suite.file.string() + " first");
@@ -328,6 +382,7 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
       cfg.detector = options.detector;
       cfg.detector_options.instance_ids = f.instance_ids;
       cfg.detector_options.histogram_model = suite.histogram_model;
+      cfg.detector_options.histogram_models = histograms;
       cfg.use_gmm = options.use_gmm[v];
       cfg.gmm_model = suite.gmm_model;
       GmmHandlesPlanner planner(cfg, cfg.use_gmm ? models : nullptr);

@@ -12,6 +12,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,13 @@ struct PerceptionSuite {
 };
 
 PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file);
+// A perception suite for a scenario file itself (train-gmm SCENARIO, --train-missing): the
+// scenario is the library, its models go to gmm_model (default: models/<stem>_gmm.json beside
+// the scenario, where planner gmm_handles finds them), the other keys keep their defaults.
+PerceptionSuite PerceptionSuiteForScenario(const std::filesystem::path& scenario,
+                                           const std::filesystem::path& gmm_model = {});
+// Whether a file is a perception suite (a top-level `library:`) rather than a scenario.
+bool IsPerceptionSuiteFile(const std::filesystem::path& file);
 
 // Frames are drawn from disjoint seed streams for training and evaluation.
 enum class FramePurpose { kEvaluate = 0, kTrain = 1 };
@@ -88,8 +96,12 @@ struct EvalFrame {
 // they are not kept). Evaluation: single_poses frames per object, then clutter_frames.
 // Training: `frames_per_object` frames per object, half alone, half in clutter, counting
 // each visible object of a cluttered frame. Deterministic in the suite seed.
+// Every object the library scenario can show is rendered (its library draws' entries included,
+// drawn per frame); `only` restricts that to some of them. Training frames count meshes as
+// targets too (evaluation scores primitive shapes and leaves them out).
 void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
-                       const std::function<void(const EvalFrame&)>& visit);
+                       const std::function<void(const EvalFrame&)>& visit,
+                       const std::set<std::string>* only = nullptr);
 
 // Checks a grasp handle against the truth of the scene: the tool centre inside the target
 // (within `tolerance` of its surface), the target's span along the closing axis below the
@@ -132,6 +144,7 @@ struct TrainOptions {
   int frames_per_object = 150;
   std::filesystem::path gmm_out, histogram_out;  // empty: the suite's paths
   bool progress = false;                         // a line per 25 frames on stderr
+  std::set<std::string> only;                    // train these objects only (empty: all)
 };
 nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOptions& options);
 
@@ -144,6 +157,7 @@ struct EvalOptions {
   std::filesystem::path out_dir;
   int images = 6;          // frames whose segments / GMM / handles images are written
   bool progress = false;
+  std::vector<std::filesystem::path> model_dirs;  // --models: folders instead of the suite's model file
 };
 // Returns the summaries (one per variant).
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options);

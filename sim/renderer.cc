@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "pipeline/core/check.h"
@@ -169,6 +170,40 @@ RgbdFrame Renderer::Render(const SimState& state, int camera_id,
   f.camera_name = name ? name : "camera" + std::to_string(camera_id);
   f.stamp = d->time;
   return f;
+}
+
+cv::Mat Renderer::RenderColour(const SimState& state, int camera_id, const std::vector<RenderLight>& lights,
+                               int width, int height) {
+  Impl& s = *impl_;
+  const mjModel* m = state.model();
+  mjData* d = const_cast<mjData*>(state.data());
+  PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
+  PB_CHECK(width >= 1 && height >= 1 && width <= s.width && height <= s.height,
+           "colour render of " << width << "x" << height << " exceeds " << s.width << "x" << s.height);
+  s.MakeCurrent();
+  s.cam.type = mjCAMERA_FIXED;
+  s.cam.fixedcamid = camera_id;
+  const mjrRect vp{0, 0, width, height};
+  mjv_updateScene(m, d, &s.opt, nullptr, &s.cam, mjCAT_ALL, &s.scn);
+  for (int i = 0, k = 0; i < s.scn.nlight; ++i) {
+    if (s.scn.lights[i].headlight) continue;
+    if (k < static_cast<int>(lights.size()))
+      for (int c = 0; c < 3; ++c) {
+        s.scn.lights[i].pos[c] = static_cast<float>(lights[k].pos[c]);
+        s.scn.lights[i].diffuse[c] = static_cast<float>(lights[k].diffuse);
+      }
+    ++k;
+  }
+  s.scn.flags[mjRND_SEGMENT] = 0;
+  s.scn.flags[mjRND_IDCOLOR] = 0;
+  mjr_render(vp, &s.scn, &s.con);
+  mjr_readPixels(s.rgb_raw.data(), nullptr, vp, &s.con);
+  cv::Mat rgb(height, width, CV_8UC3);
+  for (int r = 0; r < height; ++r) {
+    const unsigned char* src = s.rgb_raw.data() + 3 * static_cast<std::size_t>(height - 1 - r) * width;
+    std::memcpy(rgb.ptr(r), src, 3 * static_cast<std::size_t>(width));
+  }
+  return rgb;
 }
 
 }  // namespace pb

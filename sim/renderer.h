@@ -35,6 +35,10 @@ class Renderer {
   // Renders camera `camera_id` (a MuJoCo camera id) of the current state: ideal depth (NaN
   // where nothing was hit within the far plane), instance mask from a segmentation pass.
   RgbdFrame Render(const SimState& state, int camera_id, const std::vector<RenderLight>& lights);
+  // Colour only (RGB, CV_8UC3) at width x height, at most the scene's image size: one render
+  // pass over fewer pixels, for the strips of a trial's grasp (sim/trial_recorder.h).
+  cv::Mat RenderColour(const SimState& state, int camera_id, const std::vector<RenderLight>& lights, int width,
+                       int height);
 
  private:
   struct Impl;

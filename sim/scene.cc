@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -22,6 +23,7 @@
 #include "pipeline/robot/ur10_kinematics.h"
 #include "pipeline/pick/cell_file.h"
 #include "sim/contact_material.h"
+#include "sim/object_mesh.h"
 
 namespace pb {
 
@@ -129,74 +131,6 @@ XMLElement* TopBody(XMLElement* root, const char* name, const std::filesystem::p
   return b;
 }
 
-void AppendStlTriangle(std::vector<unsigned char>& out, const Eigen::Vector3f& a,
-                       const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
-  Eigen::Vector3f n = (b - a).cross(c - a);
-  if (n.norm() > 0) n.normalize();
-  float v[12] = {n.x(), n.y(), n.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), c.x(), c.y(), c.z()};
-  const auto* p = reinterpret_cast<const unsigned char*>(v);
-  out.insert(out.end(), p, p + sizeof v);
-  out.push_back(0);
-  out.push_back(0);
-}
-
-struct LoadedMesh {
-  std::vector<unsigned char> stl;
-  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // AABB size after scaling and centring
-  double radius = 0;                                 // max distance from the AABB centre
-};
-
-// Reads an OBJ/STL/PLY through assimp, scales it, centres its box at the origin and writes
-// binary STL (what MuJoCo 2.2.2 reads) into memory.
-LoadedMesh ImportMesh(const ObjectConfig& o, const std::string& where) {
-  const aiScene* scene = aiImportFile(
-      o.mesh_file.string().c_str(),
-      aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
-  if (!scene || !scene->mNumMeshes) {
-    const std::string why = aiGetErrorString();
-    if (scene) aiReleaseImport(scene);
-    throw InputError(where + ": cannot read mesh " + o.mesh_file.string() + ": " +
-                     (why.empty() ? "no triangles" : why));
-  }
-  std::vector<Eigen::Vector3f> tri;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* mesh = scene->mMeshes[m];
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      for (int k = 0; k < 3; ++k) {
-        const aiVector3D& v = mesh->mVertices[face.mIndices[k]];
-        tri.emplace_back(v.x * o.mesh_scale.value.x(), v.y * o.mesh_scale.value.y(), v.z * o.mesh_scale.value.z());
-      }
-    }
-  }
-  aiReleaseImport(scene);
-  if (tri.size() < 12)
-    throw InputError(where + ": mesh " + o.mesh_file.string() + " has fewer than 4 triangles");
-  Eigen::Vector3f lo = tri[0], hi = tri[0];
-  for (const auto& v : tri) {
-    if (!v.allFinite()) throw InputError(where + ": mesh " + o.mesh_file.string() + " has NaN vertices");
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  const Eigen::Vector3f centre = (lo + hi) / 2;
-  LoadedMesh out;
-  out.extent = (hi - lo).cast<double>();
-  if (out.extent.minCoeff() < 1e-4)
-    throw InputError(where + ": mesh " + o.mesh_file.string() + " is flat (extent " +
-                     Vec(out.extent) + " m); check its scale");
-  out.stl.assign(80, 0);
-  const std::uint32_t count = static_cast<std::uint32_t>(tri.size() / 3);
-  const auto* pc = reinterpret_cast<const unsigned char*>(&count);
-  out.stl.insert(out.stl.end(), pc, pc + 4);
-  for (std::size_t i = 0; i < tri.size(); i += 3) {
-    AppendStlTriangle(out.stl, tri[i] - centre, tri[i + 1] - centre, tri[i + 2] - centre);
-    for (int k = 0; k < 3; ++k)
-      out.radius = std::max(out.radius, static_cast<double>((tri[i + k] - centre).norm()));
-  }
-  return out;
-}
-
 // A striped texture as PNG bytes (MuJoCo's builtin textures have no stripes).
 std::vector<unsigned char> StripesPng(const Eigen::Vector3d& c1, const Eigen::Vector3d& c2) {
   cv::Mat img(64, 64, CV_8UC3);
@@ -285,9 +219,9 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   // settle and pick): 8 objects (clutter) 91 contacts / 549 rows, 9 (household) 120 / 723,
   // 1 object 8 / 51; these sizes leave more than twice that. A full buffer would silently
   // drop contacts, so SimState::Step treats one as an error.
-  const int n_obj = static_cast<int>(sc.objects.size());
-  Add(root, "size", {{"nconmax", std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj)},
-                     {"njmax", std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj)}});
+  // A mesh object of several convex parts counts once per part (set below, once they are known).
+  XMLElement* size_element = Add(root, "size");
+  int n_obj = 0;
   // A fixed extent makes the depth buffer's near/far planes (znear, zfar * extent) the same
   // for every scene: 0.02 m to 10 m.
   Add(root, "statistic", {{"extent", "2"}, {"center", "0.5 0 0.8"}});
@@ -395,6 +329,19 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
          {"conaffinity", std::to_string(kBinFloorConaffinity)}});
   }
 
+  // The recording camera of the trials' grasp strips (sim/trial_recorder.h): in front of the
+  // target bin and to one side, level with the bin's opening, looking in under the bin above.
+  {
+    const Eigen::Vector3d eye = scene->bin_.X_WN * Eigen::Vector3d(-0.62, -0.34, 0.30);
+    const Eigen::Vector3d at = scene->bin_.X_WN * Eigen::Vector3d(0.0, 0.0, 0.06);
+    const Eigen::Vector3d z = (at - eye).normalized();
+    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+    Eigen::Matrix3d R_WC;
+    R_WC << x, z.cross(x), z;  // optical frame: x right, y down, z forward
+    Add(world, "camera", {{"name", kRecordCameraName}, {"pos", Vec(eye)}, {"quat", Quat(R_WC * kOpticalToMujocoCam)},
+                          {"fovy", "55"}});
+  }
+
   // --- the objects: one free body each ---
   for (std::size_t i = 0; i < sc.objects.size(); ++i) {
     const ObjectConfig& o = sc.objects[i];
@@ -413,12 +360,30 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
       scene->files_[file] = StripesPng(o.color, o.texture.color2);
       Add(asset, "texture", {{"name", "tex_" + o.name}, {"type", "2d"}, {"file", file}});
     }
+    // A mesh is read first: its texture may come from its own material.
+    const std::string object_key = "objects[" + std::to_string(i) + "]";
+    std::optional<ObjectMesh> om;
+    if (o.shape == Shape::kMesh) om = ImportObjectMesh(o, sc.Where(object_key + ".mesh") + " (object '" + o.name + "')");
+    if (o.texture.type == TextureType::kImage) {
+      const std::string file = "textures/" + o.name + ".png";
+      if (om) {
+        scene->files_[file] = om->texture_png;
+      } else {
+        const cv::Mat img = cv::imread(o.texture.file.string(), cv::IMREAD_COLOR);
+        if (img.empty()) throw InputError(sc.Where(object_key + ".texture.file") + ": cannot read " + o.texture.file.string());
+        std::vector<unsigned char> png;
+        cv::imencode(".png", img, png);
+        scene->files_[file] = png;
+      }
+      Add(asset, "texture", {{"name", "tex_" + o.name}, {"type", "2d"}, {"file", file}});
+    }
     if (o.texture.type == TextureType::kNone) {
       Add(asset, "material", {{"name", material}, {"rgba", Rgba(o.color)}, {"specular", "0.2"}});
     } else {
+      const double rep = o.texture.type == TextureType::kImage && om ? 1.0 : o.texture.scale;
       Add(asset, "material",
-          {{"name", material}, {"texture", "tex_" + o.name},
-           {"texrepeat", Num(o.texture.scale) + " " + Num(o.texture.scale)}, {"specular", "0.2"}});
+          {{"name", material}, {"texture", "tex_" + o.name}, {"texrepeat", Num(rep) + " " + Num(rep)},
+           {"specular", "0.2"}});
     }
     std::string type, size, mesh_name;
     switch (o.shape) {
@@ -440,23 +405,39 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
         so.size = Eigen::Vector3d::Constant(2 * o.radius);
         break;
       case Shape::kMesh: {
-        const LoadedMesh lm = ImportMesh(o, sc.Where("objects[" + std::to_string(i) + "].mesh"));
-        const std::string file = "meshes/" + o.name + ".stl";
-        scene->files_[file] = lm.stl;
+        const std::string file = "meshes/" + o.name + "." + om->visual_ext;
+        scene->files_[file] = om->visual;
         mesh_name = "mesh_" + o.name;
         Add(asset, "mesh", {{"name", mesh_name}, {"file", file}});
+        for (std::size_t k = 0; k < om->parts.size(); ++k) {
+          const std::string part = "meshes/" + o.name + "_c" + std::to_string(k) + ".stl";
+          scene->files_[part] = ToBinaryStl(om->parts[k].vertices, om->parts[k].triangles);
+          Add(asset, "mesh", {{"name", mesh_name + "_c" + std::to_string(k)}, {"file", part}});
+        }
         type = "mesh";
-        so.size = lm.extent;
+        so.size = om->extent;
         // Now that the mesh size is known, check that it fits the bin.
-        const double d = 2 * lm.radius;
+        const double d = 2 * om->radius;
         const double room = std::min(rk.bin_width, rk.bin_depth);
         if (d > room || d > rk.bin_height)
-          throw InputError(sc.Where("objects[" + std::to_string(i) + "].mesh") + ": mesh '" +
+          throw InputError(sc.Where(object_key + ".mesh") + ": mesh '" +
                            o.name + "' (bounding diameter " + Num(d) +
                            " m) does not fit in the bin (" + Num(rk.bin_depth) + " x " +
                            Num(rk.bin_width) + " x " + Num(rk.bin_height) + " m)");
         break;
       }
+    }
+    // Mass: given, or density x volume (a mesh's own volume when closed, else its parts').
+    if (o.density) {
+      const double volume = o.shape == Shape::kBox        ? o.size.prod()
+                            : o.shape == Shape::kCylinder ? M_PI * o.radius * o.radius * o.height
+                            : o.shape == Shape::kSphere   ? 4.0 / 3.0 * M_PI * std::pow(o.radius, 3)
+                                                          : om->volume;
+      so.mass = *o.density * volume;
+      if (!(so.mass >= 0.001 && so.mass <= 10.0))
+        throw InputError(sc.Where(object_key + ".density") + ": object '" + o.name + "' of " + Num(volume * 1e6) +
+                         " cm^3 at " + Num(*o.density) + " kg/m^3 weighs " + Num(so.mass) +
+                         " kg, outside [0.001, 10] kg");
     }
     XMLElement* body = Add(world, "body", {{"name", "obj_" + o.name}, {"pos", "0 0 -10"}});
     Add(body, "freejoint", {{"name", "obj_" + o.name + "_joint"}});
@@ -473,26 +454,51 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
     const ObjectFriction fr = ResolveObjectFriction(
         o.material, o.friction, o.friction_given,
         sc.Where("objects[" + std::to_string(i) + "]." + (o.material.empty() ? "friction" : "material")));
-    XMLElement* g = Add(body, "geom",
-                        {{"name", "obj_" + o.name}, {"type", type}, {"material", material},
-                         {"mass", Num(o.mass)}, {"friction", Num(fr.geom) + " 0.005 0.002"},
-                         {"condim", condim}, {"solref", "0.004 1"}, {"solimp", "0.95 0.99 0.001"},
-                         {"contype", std::to_string(kObjContype)},
-                         {"conaffinity", std::to_string(kObjConaffinity)}, {"group", "0"}});
-    if (o.shape == Shape::kMesh) g->SetAttribute("mesh", mesh_name.c_str());
-    else g->SetAttribute("size", size.c_str());
     const std::array<double, 5> pad_friction = PadPairFriction(fr.pad);
     std::string pad_friction_text;
     for (double f : pad_friction) {
       if (!pad_friction_text.empty()) pad_friction_text += ' ';
       pad_friction_text += Num(f);
     }
-    for (const char* pad : kRg2PadGeoms)
-      Add(Section(root, "contact"), "pair",
-          {{"geom1", pad}, {"geom2", "obj_" + o.name}, {"condim", std::to_string(kPadPairCondim)},
-           {"friction", pad_friction_text}, {"solref", kPadPairSolref}, {"solimp", kPadPairSolimp}});
+    // A primitive is one geom that is seen and collides. A mesh is a visual geom (no contacts,
+    // no mass) and one colliding geom per convex part, hidden in group 3, the mass shared out by
+    // the parts' volumes.
+    std::vector<std::pair<std::string, std::string>> colliders;  // geom name, mesh asset ("" for primitives)
+    if (o.shape == Shape::kMesh) {
+      Add(body, "geom",
+          {{"name", "obj_" + o.name}, {"type", "mesh"}, {"mesh", mesh_name}, {"material", material},
+           {"mass", "0"}, {"contype", "0"}, {"conaffinity", "0"}, {"group", "0"}});
+      for (std::size_t k = 0; k < om->parts.size(); ++k)
+        colliders.emplace_back("obj_" + o.name + "_c" + std::to_string(k), mesh_name + "_c" + std::to_string(k));
+      so.hull_points_override = om->parts.size() == 1 ? om->parts[0].vertices : ComputeConvexHull(om->vertices).vertices;
+    } else {
+      colliders.emplace_back("obj_" + o.name, "");
+    }
+    double parts_volume = 0;
+    if (om)
+      for (const auto& part : om->parts) parts_volume += part.volume;
+    for (std::size_t k = 0; k < colliders.size(); ++k) {
+      const auto& [geom_name, part_mesh] = colliders[k];
+      const double mass = part_mesh.empty() ? so.mass : so.mass * om->parts[k].volume / parts_volume;
+      XMLElement* g = Add(body, "geom",
+                          {{"name", geom_name}, {"type", type}, {"material", material},
+                           {"mass", Num(mass)}, {"friction", Num(fr.geom) + " 0.005 0.002"},
+                           {"condim", condim}, {"solref", "0.004 1"}, {"solimp", "0.95 0.99 0.001"},
+                           {"contype", std::to_string(kObjContype)},
+                           {"conaffinity", std::to_string(kObjConaffinity)}, {"group", part_mesh.empty() ? "0" : "3"}});
+      if (!part_mesh.empty()) g->SetAttribute("mesh", part_mesh.c_str());
+      else g->SetAttribute("size", size.c_str());
+      for (const char* pad : kRg2PadGeoms)
+        Add(Section(root, "contact"), "pair",
+            {{"geom1", pad}, {"geom2", geom_name}, {"condim", std::to_string(kPadPairCondim)},
+             {"friction", pad_friction_text}, {"solref", kPadPairSolref}, {"solimp", kPadPairSolimp}});
+      ++n_obj;
+    }
     scene->objects_.push_back(std::move(so));
   }
+
+  size_element->SetAttribute("nconmax", std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj).c_str());
+  size_element->SetAttribute("njmax", std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj).c_str());
 
   tinyxml2::XMLPrinter printer;
   doc.Print(&printer);
@@ -532,6 +538,7 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   scene->flange_body_id_ = mj_name2id(m, mjOBJ_BODY, "flange");
   scene->wrist_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kWristCameraName);
   scene->fixed_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kFixedCameraName);
+  scene->record_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kRecordCameraName);
   scene->geom_instance_.assign(m->ngeom, 0);
   for (std::size_t i = 0; i < scene->objects_.size(); ++i) {
     SceneObject& so = scene->objects_[i];
@@ -540,7 +547,8 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
     const int jid = m->body_jntadr[so.body_id];
     so.qpos_adr = m->jnt_qposadr[jid];
     so.dof_adr = m->jnt_dofadr[jid];
-    scene->geom_instance_[so.geom_id] = static_cast<int>(i) + 1;
+    for (int g = 0; g < m->ngeom; ++g)
+      if (m->geom_bodyid[g] == so.body_id) scene->geom_instance_[g] = static_cast<int>(i) + 1;
     // Surface points in the body frame: corners, rims, a sphere sampling or mesh vertices.
     const Eigen::Vector3d h = so.size / 2;
     switch (so.shape) {
@@ -565,6 +573,10 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
         }
         break;
       case Shape::kMesh: {
+        if (!so.hull_points_override.empty()) {
+          so.hull_points = std::move(so.hull_points_override);
+          break;
+        }
         const int mid = m->geom_dataid[so.geom_id];
         const Eigen::Vector3d gp(m->geom_pos[3 * so.geom_id], m->geom_pos[3 * so.geom_id + 1],
                                  m->geom_pos[3 * so.geom_id + 2]);

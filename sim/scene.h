@@ -40,6 +40,7 @@ struct SceneObject {
   int dof_adr = -1;   // free joint: 6 dofs
   std::vector<Eigen::Vector3d> hull_points;  // points on the surface in the body frame (for image boxes)
   std::shared_ptr<const std::vector<Eigen::Vector3d>> hull_points_shared;  // the same, for the truth
+  std::vector<Eigen::Vector3d> hull_points_override;  // mesh: its convex hull's vertices (set while building)
 };
 
 // Names of the arm joints, in DH order.
@@ -49,6 +50,7 @@ inline constexpr const char* kUr10JointNames[6] = {
 
 inline constexpr const char* kWristCameraName = "wrist_camera";
 inline constexpr const char* kFixedCameraName = "fixed_camera";
+inline constexpr const char* kRecordCameraName = "record_camera";
 
 class SimScene {
  public:
@@ -78,6 +80,9 @@ class SimScene {
   const std::array<int, 6>& arm_actuator() const { return arm_actuator_; }
   int wrist_camera_id() const { return wrist_camera_id_; }
   int fixed_camera_id() const { return fixed_camera_id_; }  // -1 without a fixed camera
+  // The camera of the trials' grasp strips: the scenario's fixed camera when it has one, else
+  // one in front of the target bin, to one side.
+  int record_camera_id() const { return fixed_camera_id_ >= 0 ? fixed_camera_id_ : record_camera_id_; }
   int flange_body_id() const { return flange_body_id_; }
   // Joint configuration at which the wrist camera observes the bin (the cell's or IK).
   const Ur10Joints& observe_q() const { return cell_.observe_q; }
@@ -98,7 +103,7 @@ class SimScene {
   Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FC_ = Eigen::Isometry3d::Identity();
   std::array<int, 6> arm_qpos_adr_{}, arm_dof_adr_{}, arm_actuator_{};
-  int wrist_camera_id_ = -1, fixed_camera_id_ = -1, flange_body_id_ = -1;
+  int wrist_camera_id_ = -1, fixed_camera_id_ = -1, flange_body_id_ = -1, record_camera_id_ = -1;
   PickCell cell_;
 };
 

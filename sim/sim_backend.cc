@@ -2,10 +2,13 @@
 
 #include <algorithm>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/clock.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
+#include "sim/trial_recorder.h"
+#include "pipeline/core/random.h"
 
 namespace pb {
 
@@ -85,7 +88,7 @@ namespace {
 class SimPickSession : public PickSession {
  public:
   SimPickSession(SimState& state, int target, Renderer& renderer, std::uint64_t seed)
-      : world_(state, target),
+      : renderer_(renderer), seed_(seed), world_(state, target),
         arm_(world_),
         gripper_(world_),
         camera_(world_, renderer, state.scene().wrist_camera_id(),
@@ -97,14 +100,23 @@ class SimPickSession : public PickSession {
   const Truth* truth() const override { return &truth_; }
   void Score(const PickCycleResult& cycle, const ScoreConfig& config, TrialResult& out) override {
     out.outcome = ScoreOutcome(cycle, world_, config, out);
+    if (recorder_) recorder_->Finish(cycle, out);
+  }
+  void EnableRecording() override {
+    std::mt19937_64 light_rng = DeriveRng(seed_, RngStream::kLights);
+    recorder_ = std::make_unique<TrialRecorder>(world_, renderer_, VaryLights(world_.state().scene().scenario(), light_rng));
+    world_.observer = [this](const char* event) { recorder_->Observe(event); };
   }
 
  private:
+  Renderer& renderer_;
+  std::uint64_t seed_;
   SimWorld world_;
   SimArm arm_;
   SimGripper gripper_;
   SimCamera camera_;
   SimTruth truth_;
+  std::unique_ptr<TrialRecorder> recorder_;
 };
 
 class SimSceneSession : public SceneSession {
@@ -198,15 +210,34 @@ class SimSceneSession : public SceneSession {
 class SimBackendInstance : public BackendInstance {
  public:
   explicit SimBackendInstance(const Scenario& scenario)
-      : scene_(SimScene::Build(scenario)), renderer_(std::make_unique<Renderer>(*scene_)) {}
+      : scenario_(scenario), scene_(SimScene::Build(scenario)), renderer_(std::make_unique<Renderer>(*scene_)),
+        objects_key_(ObjectsKey(scenario)) {}
   const PickCell& cell() const override { return scene_->cell(); }
+  // A scenario that draws from a library has other objects in each scene: its scene is built
+  // again when the seed's objects differ from the last scene's (one scene session at a time).
   std::unique_ptr<SceneSession> StartScene(std::uint64_t seed) override {
+    if (scenario_.object_list.HasDraws()) {
+      const Scenario s = ScenarioForSeed(scenario_, seed);
+      if (const std::string key = ObjectsKey(s); key != objects_key_) {
+        renderer_.reset();
+        scene_ = SimScene::Build(s);
+        renderer_ = std::make_unique<Renderer>(*scene_);
+        objects_key_ = key;
+      }
+    }
     return std::make_unique<SimSceneSession>(scene_, *renderer_, seed);
   }
 
  private:
+  static std::string ObjectsKey(const Scenario& s) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& o : s.objects) j.push_back(ConfigToJson(o));
+    return j.dump();
+  }
+  Scenario scenario_;
   std::shared_ptr<const SimScene> scene_;
   std::unique_ptr<Renderer> renderer_;
+  std::string objects_key_;
 };
 
 class SimBackend : public Backend {

@@ -30,12 +30,14 @@ SimWorld::SimWorld(SimState& state, int target_index) : state_(state), target_(t
 }
 
 bool SimWorld::HeldBetweenPads(int object_index) const {
-  const int og = state_.scene().objects().at(object_index).geom_id;
+  // Any geom of the object (a mesh object collides through several convex parts).
+  const auto& inst = state_.scene().geom_instance();
+  const int id = object_index + 1;
   bool left = false, right = false;
   const mjData* d = state_.data();
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& con = d->contact[c];
-    const int other = con.geom1 == og ? con.geom2 : con.geom2 == og ? con.geom1 : -1;
+    const int other = inst[con.geom1] == id ? con.geom2 : inst[con.geom2] == id ? con.geom1 : -1;
     if (other == left_pad_) left = true;
     if (other == right_pad_) right = true;
   }
@@ -82,6 +84,7 @@ void SimWorld::Step() {
     const double rise = state_.ObjectPose(target_).translation().z() - settled[target_].translation().z();
     target_max_rise = std::max(target_max_rise, rise);
   }
+  if (observer) observer(nullptr);
 }
 
 namespace {
@@ -101,6 +104,12 @@ Ur10Joints SimArm::JointPositions() const { return world_.state().ArmPositions()
 Eigen::Isometry3d SimArm::FlangePose() const { return Ur10Fk(JointPositions()); }
 
 MotionResult SimArm::Execute(const JointTrajectory& traj, double timeout_s) {
+  MotionResult r = ExecuteMotion(traj, timeout_s);
+  if (world_.observer) world_.observer("arm");
+  return r;
+}
+
+MotionResult SimArm::ExecuteMotion(const JointTrajectory& traj, double timeout_s) {
   MotionResult r;
   SimState& s = world_.state();
   const double dt = s.model()->opt.timestep;
@@ -158,6 +167,7 @@ MotionResult SimArm::Hold(double seconds) {
   while (s.time() - t0 < seconds - 1e-9)
     if (!StepUnlessCollided(world_, r)) break;
   r.duration = s.time() - t0;
+  if (world_.observer) world_.observer("hold");
   return r;
 }
 
@@ -187,6 +197,7 @@ MotionResult SimGripper::Move(double width_m, double force_n, double timeout_s) 
     world_.Step();
   }
   r.duration = s.time() - t0;
+  if (world_.observer) world_.observer("gripper");
   return r;
 }
 

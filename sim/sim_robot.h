@@ -3,6 +3,7 @@
 // (robot-to-cell contacts, how high the target rose, the scene when the fingers closed).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -35,6 +36,10 @@ class SimWorld {
   // Whether object i touches both finger pads.
   bool HeldBetweenPads(int object_index) const;
 
+  // Called after every physics step with nullptr and at the end of each arm motion ("arm"), hold
+  // ("hold") and gripper move ("gripper"): the trial recorder (sim/trial_recorder.h) samples there.
+  std::function<void(const char* event)> observer;
+
   double collision_depth = 0.003;  // m
   std::optional<std::string> collision;  // first robot-to-cell contact: "part vs obstacle"
   double target_max_rise = 0;      // m, above its settled height, while held between the pads
@@ -63,6 +68,7 @@ class SimArm : public Arm {
   double settle_timeout = 0.5;     // s
 
  private:
+  MotionResult ExecuteMotion(const JointTrajectory& trajectory, double timeout_s);
   SimWorld& world_;
 };
 

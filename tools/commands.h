@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pipeline/campaign/backend.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/core/config.h"
 
 namespace pb {
@@ -29,6 +30,8 @@ CommandRunner AddPickCommand(CLI::App& app);
 CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
+CommandRunner AddCheckCommand(CLI::App& app);       // check (tools/check_command.cc)
+CommandRunner AddViewCommand(CLI::App& app);        // view (tools/view_command.cc)
 
 // --- shared by the commands ---
 
@@ -39,6 +42,10 @@ std::shared_ptr<const Backend> MakeBackendByName(const std::string& name);
 
 // The --cell option: a bare name is models/cells/NAME.yaml, else a path; empty stays empty.
 std::filesystem::path CellOption(const std::filesystem::path& cell);
+
+// --train-missing: trains the missing objects of each scenario (frames per object) into the folder
+// given, with the simulator (tools/model_training.cc).
+std::function<void(const std::vector<MissingModel>&, const std::filesystem::path&)> MakeModelTrainer(int frames);
 
 // "a,b,c" -> {"a", "b", "c"} (empty items dropped).
 std::vector<std::string> SplitComma(const std::string& text);

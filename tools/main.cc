@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const std::vector<pb::CommandRunner> commands = {
       pb::AddRenderCommand(app),      pb::AddPickCommand(app),    pb::AddRunCommands(app),
-      pb::AddPerceptionCommands(app), pb::AddPlannersCommand(app)};
+      pb::AddPerceptionCommands(app), pb::AddPlannersCommand(app), pb::AddCheckCommand(app),
+      pb::AddViewCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -24,15 +24,23 @@ struct EvalCommand {
   std::string detector = "truth_box";
   std::string gmm = "both";  // on | off | both
   std::filesystem::path model;
+  std::vector<std::filesystem::path> models;
   int images = 6;
 };
 
 int RunTrain(const TrainCommand& c) {
-  const PerceptionSuite suite = LoadPerceptionSuite(c.suite);
+  // A perception suite, or a scenario itself (its models then go beside it, models/<stem>_gmm.json).
+  const PerceptionSuite suite =
+      IsPerceptionSuiteFile(c.suite) ? LoadPerceptionSuite(c.suite) : PerceptionSuiteForScenario(c.suite);
   TrainOptions o;
   o.frames_per_object = c.frames > 0 ? c.frames : suite.train_frames;
   o.gmm_out = c.out;
   o.histogram_out = c.histogram_out;
+  // --out alone: the histogram templates beside it, as the suite's are beside its model.
+  if (!c.out.empty() && c.histogram_out.empty()) {
+    o.histogram_out = c.out;
+    o.histogram_out.replace_filename(c.out.stem().string() + "_histogram.json");
+  }
   o.progress = true;
   const nlohmann::json report = TrainPerceptionModels(suite, o);
   std::printf("%s\n", report.dump(2).c_str());
@@ -46,6 +54,7 @@ int RunEval(const EvalCommand& c) {
   o.detector = c.detector;
   o.out_dir = c.out;
   o.images = c.images;
+  o.model_dirs = c.models;
   o.progress = true;
   o.use_gmm = c.gmm == "on" ? std::vector<bool>{true}
               : c.gmm == "off" ? std::vector<bool>{false}
@@ -64,10 +73,14 @@ CommandRunner AddPerceptionCommands(CLI::App& app) {
   auto train = std::make_shared<TrainCommand>();
   CLI::App* t = app.add_subcommand(
       "train-gmm", "render a perception suite's training frames and fit the GMM and histogram models");
-  t->add_option("suite", train->suite, "perception suite YAML (e.g. scenarios/perception_suite.yaml)")->required();
+  t->add_option("suite", train->suite,
+                "perception suite YAML (e.g. scenarios/perception_suite.yaml), or a scenario: its models then go to "
+                "models/<name>_gmm.json beside it, where planner gmm_handles finds them")
+      ->required();
   t->add_option("--frames", train->frames, "frames per object (default: the suite's train_frames, 150)")
       ->check(CLI::Range(1, 100000));
-  t->add_option("--out", train->out, "GMM model file (default: the suite's gmm_model)");
+  t->add_option("--out", train->out,
+                "GMM model file (default: the suite's gmm_model); the histogram templates go beside it");
   t->add_option("--histogram-out", train->histogram_out, "histogram model file (default: the suite's)");
 
   auto eval = std::make_shared<EvalCommand>();
@@ -80,6 +93,9 @@ CommandRunner AddPerceptionCommands(CLI::App& app) {
   e->add_option("--gmm", eval->gmm, "GMM stage: on | off | both (default both)")
       ->check(CLI::IsMember({"on", "off", "both"}));
   e->add_option("--model", eval->model, "GMM model file (default: the suite's gmm_model)");
+  e->add_option("--models", eval->models,
+                "folders of trained models (*_gmm.json) instead of the suite's model file, searched in order")
+      ->excludes("--model");
   e->add_option("--images", eval->images, "frames to draw segments, GMM mask and handles for")
       ->check(CLI::Range(0, 10000));
 

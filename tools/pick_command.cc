@@ -29,6 +29,7 @@ struct PickOptions {
   std::string noise;
   int trials = 1;
   std::filesystem::path out;
+  std::vector<std::filesystem::path> models;
   // PickConfig overrides, checked like the YAML keys they override.
   std::string grip_force, lift_height, hold_time, pregrasp_offset, speed_scale;
 };
@@ -61,6 +62,11 @@ int RunPick(const PickOptions& opt) {
   cfg.planner = opt.planner;
   cfg.detector = opt.detector;
   cfg.box_file = opt.box_file;
+  cfg.model_dirs = ModelDirsFor(sc, {}, opt.models);
+  cfg.record = opt.trials == 1;
+  if (PlannerNeedsGmmModels(opt.planner))
+    if (const auto missing = FindMissingModels({sc}, {}, opt.models); !missing.empty())
+      throw InputError(DescribeMissingModels(missing, opt.planner));
   const std::uint64_t seed0 = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
   CreateDirectories(opt.out);
   std::unique_ptr<BackendInstance> instance = backend->Open(sc);
@@ -92,6 +98,8 @@ int RunPick(const PickOptions& opt) {
     ctx.versions = backend->Versions();
     if (opt.trials == 1) {
       WriteTrialImages(r, instance->cell().gripper, opt.out);
+      // trial_strip.jpg, trial_after.jpg and trial.view.json (pickbench view DIR).
+      WriteTrialRecordings(r, opt.out, "trial.jpg", ctx);
       WriteFile(opt.out / "trial.json", MakeTrialRecord(r, ctx).dump(2) + "\n", true);
     } else {
       if (r.outcome != "success") WriteTrialImages(r, instance->cell().gripper, opt.out / ("trial_" + std::to_string(i)));
@@ -118,6 +126,8 @@ CommandRunner AddPickCommand(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "scene seed of the (first) trial (default: the scenario's)");
   cmd->add_option("--planner", o->planner, "grasp planner (pickbench planners lists them; default oracle)");
   cmd->add_option("--backend", o->backend, "sim (default)");
+  cmd->add_option("--models", o->models,
+                  "folders of trained models (*_gmm.json), searched before the scenario's own models/ and the shipped ones");
   cmd->add_option("--cell", o->cell, "cell file in place of the scenario's own (models/cells/NAME.yaml)");
   cmd->add_option("--detector", o->detector, "detector of gmm_handles: auto | truth_box | histogram | box_file");
   cmd->add_option("--box-file", o->box_file, "the boxes of detector box_file (JSON, see pipeline/perception/README.md)");

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/camera_info.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
@@ -37,6 +38,7 @@ void WritePcd(const std::filesystem::path& file, const pcl::PointCloud<pcl::Poin
 int RunRender(const RenderOptions& opt) {
   Scenario sc = LoadScenario(opt.scenario, CellOption(opt.cell));
   const std::uint64_t seed = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
+  sc = ScenarioForSeed(sc, seed);  // the objects of this seed's scene (library draws)
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
   const DepthNoiseProfile noise = ParseDepthNoiseProfile(sc.cell.camera.noise);
   auto scene = SimScene::Build(sc);

@@ -27,6 +27,9 @@ struct RunOptions {
   bool resume = false;
   std::string shard;  // I/N
   std::optional<double> min_success;
+  std::vector<std::filesystem::path> models;
+  bool train_missing = false;
+  int train_frames = 40;
 };
 
 void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
@@ -80,6 +83,8 @@ int RunCampaignCommand(const RunOptions& opt) {
   c.out = opt.out;
   c.resume = opt.resume;
   c.min_success = opt.min_success;
+  c.model_dirs = opt.models;
+  if (opt.train_missing) c.train_missing = MakeModelTrainer(opt.train_frames);
   c.progress = true;
   if (!opt.shard.empty()) ParseShard(opt.shard, c);
   const CampaignSummary s = RunCampaign(c);
@@ -163,6 +168,12 @@ CommandRunner AddRunCommands(CLI::App& app) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // tools/run passes a default
   r->add_flag("--resume", run->resume, "continue the interrupted run in --out");
   r->add_option("--shard", run->shard, "run only shard I of N of the trials, e.g. 1/2");
+  r->add_option("--models", run->models,
+                "folders of trained models (*_gmm.json), searched before each scenario's own models/ and the shipped ones");
+  r->add_flag("--train-missing", run->train_missing,
+              "train the GMM models a planner lacks for a target before the first trial (into OUT/models)");
+  r->add_option("--train-frames", run->train_frames, "--train-missing: frames per object (default 40; the paper: 150)")
+      ->check(CLI::Range(2, 1000));
   r->add_option("--min-success", run->min_success, "minimum success rate 0-1 for every scenario")
       ->check(CLI::Range(0.0, 1.0));
   auto merge_dirs = std::make_shared<std::vector<std::filesystem::path>>();

@@ -38,6 +38,9 @@ class PickSession {
   // the backend can measure (lift height, held, displacements) and out.scored_by naming the
   // checks it used. Called once, after RunPickCycle returned.
   virtual void Score(const PickCycleResult& cycle, const ScoreConfig& config, TrialResult& out) = 0;
+  // Asks the backend to record the pick for people (TrialResult::strip, after_lift, view), where
+  // it can; called before the cycle. The default records nothing.
+  virtual void EnableRecording() {}
 };
 
 class SceneSession {

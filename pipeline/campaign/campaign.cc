@@ -22,6 +22,7 @@
 #include <set>
 #include <thread>
 
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/campaign/records.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/clock.h"
@@ -79,6 +80,7 @@ struct Plan {
   std::vector<Task> tasks;  // this shard's, in canonical order
   int tasks_all_shards = 0;
   nlohmann::json identity;  // what makes two runs the same run (run.json minus shard, versions)
+  std::vector<std::filesystem::path> trained_model_dirs;  // --train-missing: models this run trained
 };
 
 std::string RelativeIfPossible(const std::filesystem::path& p) {
@@ -157,7 +159,7 @@ Plan MakePlan(const CampaignOptions& opt) {
     for (int p = 0; p < static_cast<int>(plan.planners.size()); ++p)
       for (int t = 0; t < ps.trials; ++t, ++k)
         if (k % opt.shard_count == opt.shard_index - 1)
-          plan.tasks.push_back({s, p, t, TrialSeed(plan.seed, sc.name, t)});
+          plan.tasks.push_back({s, p, t, TrialSeed(plan.seed, sc.SeedName(), t)});
   }
   plan.tasks_all_shards = k;
   plan.identity = {{"seed", plan.seed}, {"planners", plan.planners}, {"scenarios", scen},
@@ -165,6 +167,31 @@ Plan MakePlan(const CampaignOptions& opt) {
   if (opt.detector != "auto") plan.identity["detector"] = opt.detector;
   if (!opt.cell.empty()) plan.identity["cell"] = RelativeIfPossible(opt.cell);
   return plan;
+}
+
+// Planners that need trained models: every object that can be a target must have one (trained on
+// that very object), else all of them are named at once, or trained first (opt.train_missing).
+std::vector<std::filesystem::path> PrepareModels(const Plan& plan, const CampaignOptions& opt) {
+  std::vector<Scenario> scenarios;
+  for (const auto& ps : plan.scenarios) scenarios.push_back(ps.scenario);
+  // A resumed run finds what it trained before in <out>/models.
+  std::vector<std::filesystem::path> trained;
+  std::error_code ec;
+  if (!opt.out.empty() && std::filesystem::is_directory(opt.out / "models", ec)) trained = {opt.out / "models"};
+  for (const std::string& planner : plan.planners) {
+    if (!PlannerNeedsGmmModels(planner)) continue;
+    std::vector<MissingModel> missing = FindMissingModels(scenarios, trained, opt.model_dirs);
+    if (missing.empty()) continue;
+    if (!opt.train_missing) throw InputError(DescribeMissingModels(missing, planner));
+    const std::filesystem::path dir =
+        opt.out.empty() ? std::filesystem::temp_directory_path() / ("pickbench_models_" + std::to_string(getpid()))
+                        : opt.out / "models";
+    opt.train_missing(missing, dir);
+    trained = {dir};
+    missing = FindMissingModels(scenarios, trained, opt.model_dirs);
+    if (!missing.empty()) throw InputError("after training: " + DescribeMissingModels(missing, planner));
+  }
+  return trained;
 }
 
 // ---- Records ----
@@ -222,7 +249,8 @@ struct TaskRunner {
     if (opt.user_planner) cfg.make_planner = opt.user_planner;
     cfg.detector = opt.detector;
     cfg.box_file = opt.box_file;
-    cfg.model_dirs = opt.model_dirs;
+    cfg.model_dirs = ModelDirsFor(sc, plan.trained_model_dirs, opt.model_dirs);
+    cfg.record = opt.write_images && !opt.out.empty();
     std::vector<TrialResult> results;
     if (sc.campaign.declutter) results = RunDeclutterRound(*instance, sc, task.seed, cfg, task.trial);
     else results.push_back(RunTrial(*instance, sc, task.seed, cfg, task.trial));
@@ -235,7 +263,10 @@ struct TaskRunner {
         image = TrialImagePath(sc.name, planner, r.trial, r.pick, sc.campaign.declutter);
         WriteTrialImage(r, instance->cell().gripper, opt.out / *image);
       }
-      records.push_back(MakeTrialRecord(r, ContextOf(ps, planner, i + 1 == results.size(), image, *opt.backend)));
+      RecordContext context = ContextOf(ps, planner, i + 1 == results.size(), image, *opt.backend);
+      if (opt.write_images && !opt.out.empty())
+        WriteTrialRecordings(r, opt.out, TrialImagePath(sc.name, planner, r.trial, r.pick, sc.campaign.declutter), context);
+      records.push_back(MakeTrialRecord(r, context));
     }
     return records;
   }
@@ -512,7 +543,9 @@ class Progress {
 CampaignSummary RunCampaign(const CampaignOptions& opt) {
   const double wall0 = WallSeconds();
 
-  const Plan plan = MakePlan(opt);
+  Plan plan = MakePlan(opt);
+  // Every target's model before the first trial (pipeline/campaign/model_check.h).
+  if (!opt.user_planner) plan.trained_model_dirs = PrepareModels(plan, opt);
   CampaignSummary out;
   out.tasks_total = static_cast<int>(plan.tasks.size());
 
@@ -736,14 +769,15 @@ CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs, c
   for (const auto& [key, recs] : tasks)
     for (const auto& r : recs) {
       records.push_back(r);
-      if (r.contains("image") && r["image"].is_string()) {
-        const auto from = source[key] / r["image"].get<std::string>();
-        const auto to = out / r["image"].get<std::string>();
-        if (std::filesystem::exists(from)) {
-          CreateDirectories(to.parent_path());
-          std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
+      for (const char* field : {"image", "strip_image", "after_image", "view"})
+        if (r.contains(field) && r[field].is_string()) {
+          const auto from = source[key] / r[field].get<std::string>();
+          const auto to = out / r[field].get<std::string>();
+          if (std::filesystem::exists(from)) {
+            CreateDirectories(to.parent_path());
+            std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing);
+          }
         }
-      }
     }
   SortCanonical(records, *identity);
   WriteFileAtomically(out / "trials.jsonl", JsonlText(records));

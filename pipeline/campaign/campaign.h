@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "pipeline/campaign/backend.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/campaign/suite.h"
 #include "pipeline/campaign/trial.h"
 
@@ -58,7 +59,13 @@ struct CampaignOptions {
   // The detector of the detector-based planners and the model folders (PlannerContext).
   std::string detector = "auto";
   std::filesystem::path box_file;
+  // Folders searched for trained models before the scenario's own models/ and the shipped ones
+  // (pipeline/campaign/model_check.h).
   std::vector<std::filesystem::path> model_dirs;
+  // Trains GMM models of the objects given into the folder given (pickbench run --train-missing
+  // does it with the simulator), called before the first trial when a planner lacks a model for
+  // a target; empty: such objects are an InputError that names every one of them.
+  std::function<void(const std::vector<MissingModel>&, const std::filesystem::path&)> train_missing;
 };
 
 // Success of one planner in one scenario, for one true shape of the target or "all".

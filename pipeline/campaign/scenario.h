@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,15 +65,19 @@ struct LightVariationConfig {
   }
 };
 
-enum class TextureType { kNone, kChecker, kStripes };
-inline constexpr std::array<std::pair<const char*, TextureType>, 3> ConfigEnumNames(TextureType) {
-  return {{{"none", TextureType::kNone}, {"checker", TextureType::kChecker}, {"stripes", TextureType::kStripes}}};
+enum class TextureType { kNone, kChecker, kStripes, kImage };
+inline constexpr std::array<std::pair<const char*, TextureType>, 4> ConfigEnumNames(TextureType) {
+  return {{{"none", TextureType::kNone}, {"checker", TextureType::kChecker}, {"stripes", TextureType::kStripes},
+           {"image", TextureType::kImage}}};
 }
 
 struct TextureConfig {
   TextureType type = TextureType::kNone;
   Eigen::Vector3d color2{1.0, 1.0, 1.0};  // RGB 0-1, the texture's second colour
   double scale = 4.0;                     // pattern repeats per object
+  // image: a PNG or JPEG file (resolved against the file that names it); on a mesh without a
+  // file, the diffuse texture its own material names (OBJ .mtl, glTF, DAE).
+  std::filesystem::path file;
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -80,8 +85,57 @@ struct TextureConfig {
     v("type", type);
     v("color2", color2, Between(0.0, 1.0));
     v("scale", scale, Between(0.5, 64.0));
+    v("file", file);
   }
+  void Validate(const ConfigCheck& c) const;
 };
+
+// How a mesh object collides: MuJoCo 2.2.2 collides with each mesh geom's convex hull, so a
+// concave object (a mug, a torus) needs several convex parts.
+//   hull:      one part, the convex hull of the whole mesh (a mug then behaves like its hull)
+//   submeshes: each sub-mesh of the file is one convex part (how authored models often come)
+//   files:     the hull of each file of `files` is one part (same scale, units and up axis)
+//   decompose: an approximate convex decomposition computed at load (sim/convex_decomposition.h)
+enum class CollisionMode { kHull, kSubmeshes, kFiles, kDecompose };
+inline constexpr std::array<std::pair<const char*, CollisionMode>, 4> ConfigEnumNames(CollisionMode) {
+  return {{{"hull", CollisionMode::kHull}, {"submeshes", CollisionMode::kSubmeshes},
+           {"files", CollisionMode::kFiles}, {"decompose", CollisionMode::kDecompose}}};
+}
+
+struct CollisionConfig {
+  CollisionMode mode = CollisionMode::kHull;
+  std::vector<std::filesystem::path> files;  // files: one convex part each
+  int max_parts = 12;                        // decompose: at most this many parts
+  int voxels = 40;                           // decompose: voxels along the longest side
+  double max_concavity = 0.04;               // decompose: a part is split while 1 - volume / hull volume exceeds this
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("mode", mode);
+    v("files", files);
+    v("max_parts", max_parts, Between(1, 64));
+    v("voxels", voxels, Between(8, 128));
+    v("max_concavity", max_concavity, Between(0.001, 0.5));
+  }
+  void Validate(const ConfigCheck& c) const;
+};
+
+// Length unit of a mesh file's coordinates (multiplies `scale`). glTF is metres by its
+// specification; assimp already converts a COLLADA file's <unit> to metres.
+enum class MeshUnits { kM, kCm, kMm, kInch };
+inline constexpr std::array<std::pair<const char*, MeshUnits>, 4> ConfigEnumNames(MeshUnits) {
+  return {{{"m", MeshUnits::kM}, {"cm", MeshUnits::kCm}, {"mm", MeshUnits::kMm}, {"inch", MeshUnits::kInch}}};
+}
+double MetresPer(MeshUnits units);
+
+// Which axis of a mesh file points up (becomes the object's z). auto: y for glTF and COLLADA
+// (assimp hands both over y-up), z for OBJ, STL and PLY.
+enum class UpAxis { kAuto, kX, kY, kZ, kMinusX, kMinusY, kMinusZ };
+inline constexpr std::array<std::pair<const char*, UpAxis>, 7> ConfigEnumNames(UpAxis) {
+  return {{{"auto", UpAxis::kAuto}, {"x", UpAxis::kX}, {"y", UpAxis::kY}, {"z", UpAxis::kZ},
+           {"-x", UpAxis::kMinusX}, {"-y", UpAxis::kMinusY}, {"-z", UpAxis::kMinusZ}}};
+}
 
 // A mesh's scale: one number for all axes, or a list of three.
 struct MeshScale {
@@ -96,9 +150,13 @@ struct ObjectConfig {
   Eigen::Vector3d size{0.06, 0.06, 0.10};  // box: full extents x, y, z (m)
   double radius = 0.03;                    // cylinder, sphere (m)
   double height = 0.10;                    // cylinder length along its axis (m)
-  std::filesystem::path mesh_file;         // mesh: OBJ, STL, PLY, resolved against the scenario dir
+  std::filesystem::path mesh_file;         // mesh: OBJ, STL, PLY, glTF, DAE, resolved against the file's dir
   MeshScale mesh_scale;                    // mesh: scale per axis
+  MeshUnits units = MeshUnits::kM;         // mesh: unit of the file's coordinates
+  UpAxis up_axis = UpAxis::kAuto;          // mesh: the file's up axis
+  CollisionConfig collision;               // mesh: convex parts
   double mass = 0.2;                       // kg
+  std::optional<double> density;           // kg/m^3, instead of mass: mass = density x volume
   double friction = 0.8;                   // sliding friction coefficient
   std::string material;                    // contact material (sim/contact_material.h); "" = friction
   Eigen::Vector3d color{0.8, 0.2, 0.2};    // RGB 0-1
@@ -106,6 +164,11 @@ struct ObjectConfig {
   std::optional<PoseConfig> pose;          // bin frame; required for explicit placement
   int source_line = 0;                     // line of the object in the scenario file (errors)
   bool friction_given = false;             // the file set `friction` (not only its default)
+  // What a perception model of this object was trained on (shape, sizes, colours, texture,
+  // mesh content; for a library draw, the entry and its ranges), as compact JSON text: a
+  // model trained on another object of the same name is told apart by it
+  // (pipeline/campaign/object_library.h ObjectAppearance).
+  std::string appearance;
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -117,7 +180,11 @@ struct ObjectConfig {
     v("height", height, Above(0.0));
     v("mesh", mesh_file);
     v("scale", mesh_scale);
+    v("units", units);
+    v("up_axis", up_axis);
+    v("collision", collision);
     v("mass", mass, Between(0.001, 10.0));
+    v("density", density, Between(1.0, 25000.0));
     v("friction", friction, Between(0.0, 5.0));
     v("material", material);
     v("color", color, Between(0.0, 1.0));
@@ -126,6 +193,62 @@ struct ObjectConfig {
   }
   // Each shape takes its own size keys and no others, so a typo never goes unnoticed.
   void Validate(const ConfigCheck& c) const;
+};
+
+// A whole number or a range [lo, hi] of them (a library draw's `count`).
+struct IntRange {
+  int lo = 1, hi = 1;
+  static void FromYaml(const ConfigReader& r, const YAML::Node& n, const std::string& key, IntRange& out);
+  nlohmann::json ToJson() const { return lo == hi ? nlohmann::json(lo) : nlohmann::json{lo, hi}; }
+};
+
+class ObjectLibrary;  // pipeline/campaign/object_library.h
+
+// random: `count` distinct entries drawn by the seed (each with its seeded size and colour);
+// all: every entry once, in the library's order (no `count`).
+enum class DrawPick { kRandom, kAll };
+inline constexpr std::array<std::pair<const char*, DrawPick>, 2> ConfigEnumNames(DrawPick) {
+  return {{{"random", DrawPick::kRandom}, {"all", DrawPick::kAll}}};
+}
+
+// Objects drawn from an object library: `{from: LIBRARY, count: [6, 10], pick: random}`.
+struct ObjectDraw {
+  std::string from;                 // a library file (relative to the scenario) or a shipped library's name
+  IntRange count;                   // how many objects, drawn by the scene seed in [lo, hi]
+  DrawPick pick = DrawPick::kRandom;
+  std::vector<std::string> names;   // only these entries of the library (default: all)
+  std::shared_ptr<const ObjectLibrary> library;  // loaded with the scenario
+  std::filesystem::path library_file;            // where it was read from
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("from", from);
+    v("count", count);
+    v("pick", pick);
+    v("names", names);
+  }
+  void Validate(const ConfigCheck& c) const;
+};
+
+// One entry of a scenario's `objects`: an object, or a draw from a library.
+struct ObjectItem {
+  std::optional<ObjectConfig> object;
+  std::optional<ObjectDraw> draw;
+  static void FromYaml(const ConfigReader& r, const YAML::Node& n, const std::string& key, ObjectItem& out);
+  nlohmann::json ToJson() const;
+};
+
+// A scenario's `objects`: a list of objects and draws, or a single draw (a mapping with `from`).
+struct ObjectList {
+  std::vector<ObjectItem> items;
+  bool HasDraws() const {
+    for (const auto& i : items)
+      if (i.draw) return true;
+    return false;
+  }
+  static void FromYaml(const ConfigReader& r, const YAML::Node& n, const std::string& key, ObjectList& out);
+  nlohmann::json ToJson() const;
 };
 
 // explicit: each object at its pose. drop: a pile, dropped one by one at random poses.
@@ -201,6 +324,9 @@ struct Scenario {
   std::string name;            // default: the file's stem
   std::string description;
   unsigned long long seed = 0;  // scene seed: drop poses, random target, light variation, noise
+  // The name campaign seeds derive from (default: `name`), so that a variant of a scenario
+  // under another name can keep its scenes, or a copy get new ones.
+  std::string seed_name;
   std::filesystem::path cell_file;  // the cell it builds on (resolved path)
   CellConfig cell;                  // that cell with the scenario's overrides
   // Default: a key light over the robot's left shoulder that casts shadows, and a fill.
@@ -208,6 +334,9 @@ struct Scenario {
       LightConfig{},
       LightConfig{{0.1, 0.5, 1.3}, {0.9, -0.5, -0.45}, 0.3, 0.0, false, false}};
   LightVariationConfig light_variation;
+  // The file's `objects` entries, and the objects they give for the scenario's own `seed`
+  // (library draws are drawn again for each scene seed: ScenarioForSeed in object_library.h).
+  ObjectList object_list;
   std::vector<ObjectConfig> objects;
   PlacementConfig placement;
   PhysicsConfig physics;
@@ -222,6 +351,7 @@ struct Scenario {
     v("name", name);
     v("description", description);
     v("seed", seed);
+    v("seed_name", seed_name);
     v("cell", cell_file);
     v("rack", cell.rack);
     v("robot", cell.robot);
@@ -231,7 +361,7 @@ struct Scenario {
     v("safety", cell.safety);
     v("lights", lights, Count{1, 8});
     v("light_variation", light_variation);
-    v("objects", objects, Count{1});
+    v("objects", object_list);
     v("placement", placement);
     v("physics", physics);
     v("target", target);
@@ -242,6 +372,7 @@ struct Scenario {
   // "FILE:LINE: KEY" for a key path (the nearest enclosing key that has a line), in the file
   // that set it (the scenario, or its cell file).
   std::string Where(const std::string& key) const { return sources.Where(key, file); }
+  const std::string& SeedName() const { return seed_name.empty() ? name : seed_name; }
 };
 
 // Reads and validates a scenario file. Throws pb::InputError naming file, line and key. With

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/clock.h"
 #include "pipeline/core/outcome.h"
@@ -52,6 +53,7 @@ TrialResult PickOnce(BackendInstance& backend, SceneSession& scene, const Scenar
   out.target = target;
   out.target_shape = ShapeOf(sc, target);
   std::unique_ptr<PickSession> pick = scene.BeginPick(target, seed);
+  if (cfg.record) pick->EnableRecording();
   PlannerContext ctx;
   ctx.gripper = backend.cell().gripper;
   ctx.cell = &backend.cell();
@@ -59,6 +61,7 @@ TrialResult PickOnce(BackendInstance& backend, SceneSession& scene, const Scenar
   ctx.detector = cfg.detector;
   ctx.box_file = cfg.box_file;
   ctx.model_dirs = cfg.model_dirs;
+  for (const auto& o : sc.objects) ctx.appearances[o.name] = o.appearance;
   std::unique_ptr<GraspPlanner> planner = cfg.make_planner ? cfg.make_planner(ctx) : MakePlanner(cfg.planner, ctx);
   PB_CHECK(planner, "the planner factory returned no planner");
   std::mt19937_64 rng = DeriveRng(seed, RngStream::kPlanner);
@@ -102,9 +105,11 @@ TrialResult PickOnce(BackendInstance& backend, SceneSession& scene, const Scenar
 
 }  // namespace
 
-TrialResult RunTrial(BackendInstance& backend, const Scenario& sc, std::uint64_t seed, const TrialConfig& cfg,
+TrialResult RunTrial(BackendInstance& backend, const Scenario& scenario, std::uint64_t seed, const TrialConfig& cfg,
                      int trial_index) {
   const double wall0 = WallSeconds();
+  // The objects of this seed's scene (library draws differ from scene to scene).
+  const Scenario sc = ScenarioForSeed(scenario, seed);
   TrialResult out = Identity(sc, cfg, seed, trial_index);
   std::unique_ptr<SceneSession> scene;
   try {
@@ -118,9 +123,10 @@ TrialResult RunTrial(BackendInstance& backend, const Scenario& sc, std::uint64_t
   return PickOnce(backend, *scene, sc, scene->FirstTarget(), seed, cfg, std::move(out), wall0);
 }
 
-std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scenario& sc, std::uint64_t seed,
+std::vector<TrialResult> RunDeclutterRound(BackendInstance& backend, const Scenario& scenario, std::uint64_t seed,
                                            const TrialConfig& cfg, int round_index) {
   double wall0 = WallSeconds();
+  const Scenario sc = ScenarioForSeed(scenario, seed);
   const int n = static_cast<int>(sc.objects.size());
   const int max_picks = sc.campaign.max_picks > 0 ? sc.campaign.max_picks : 2 * n + 1;
   std::unique_ptr<SceneSession> scene;

@@ -30,6 +30,7 @@ struct TrialConfig {
   std::string detector = "auto";   // for the detector-based planners (PlannerContext::detector)
   std::filesystem::path box_file;  // detector box_file
   std::vector<std::filesystem::path> model_dirs;  // PlannerContext::model_dirs
+  bool record = false;  // PickSession::EnableRecording: the grasp strip and the 3D view's data
 };
 
 TrialConfig TrialConfigFor(const Scenario& scenario);

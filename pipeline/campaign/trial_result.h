@@ -46,6 +46,12 @@ struct TrialResult {
   double execution_sim_s = 0, execution_wall_s = 0, total_wall_s = 0, sim_time_s = 0;
   std::vector<std::pair<std::string, double>> stage_seconds;  // the planner's stages, wall s
   RgbdFrame frame;  // the captured frame (not in the JSON)
+  // Recorded where the backend can (the simulator, TrialConfig::record), none in the JSON: the
+  // grasp from a fixed camera (label, RGB tile), the frame after the lift (RGB) and the 3D view's
+  // data (sim/scene_view_data.h).
+  std::vector<std::pair<std::string, cv::Mat>> strip;
+  cv::Mat after_lift;
+  nlohmann::json view;
 
   nlohmann::json ToJson() const;
 };

@@ -16,6 +16,7 @@ enum class RngStream : std::uint64_t {
   kDepthNoise = 4,
   kDetector = 5,
   kPlanner = 6,
+  kObjects = 7,  // which library entries a scene draws, their sizes and colours
 };
 
 // SplitMix64 finaliser: a bijective mix, so distinct inputs give unrelated seeds.

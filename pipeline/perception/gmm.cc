@@ -398,6 +398,7 @@ void GmmModelSet::Save(const std::filesystem::path& path) const {
                   {"background_fit", FitToJson(m.background_fit)},
                   {"target", MixtureToJson(m.target)},
                   {"background", MixtureToJson(m.background)}};
+    if (!m.appearance.empty()) objs[name]["appearance"] = json::parse(m.appearance);
   }
   j["objects"] = objs;
   std::ofstream out(path);
@@ -447,6 +448,10 @@ GmmModelSet GmmModelSet::Load(const std::filesystem::path& path) {
       m.target_pixels = static_cast<long long>(rd.NumberAt(o, key, "target_pixels"));
     if (o.contains("background_pixels"))
       m.background_pixels = static_cast<long long>(rd.NumberAt(o, key, "background_pixels"));
+    if (o.contains("appearance")) {
+      if (!o["appearance"].is_object()) rd.Fail(key + ".appearance", "expected an object");
+      m.appearance = o["appearance"].dump();
+    }
     m.target = rd.Mixture(rd.Member(o, key, "target"), key + ".target");
     m.background = rd.Mixture(rd.Member(o, key, "background"), key + ".background");
     m.target_fit.components = m.target.size();

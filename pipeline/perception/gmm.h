@@ -126,6 +126,10 @@ struct GmmObjectModel {
   long long target_pixels = 0;       // valid pixels seen in training boxes, before thinning
   long long background_pixels = 0;
   GmmFitReport target_fit, background_fit;
+  // The object it was trained on (compact JSON: shape, sizes, colours, texture, mesh digest;
+  // pipeline/campaign/object_library.h ObjectAppearance), "" in files written before it was
+  // recorded. A model serves an object of the same name only when the two agree.
+  std::string appearance;
 };
 
 // All objects of one object set, saved as one JSON file:

@@ -64,7 +64,7 @@ std::unique_ptr<GraspPlanner> MakeGmmHandles(const PlannerContext& ctx, bool use
   cfg.detector_options = DetectorFor(ctx, &cfg.detector);
   cfg.use_gmm = use_gmm;
   cfg.gmm_model = DirsOrShipped(ctx.model_dirs).front();
-  return std::make_unique<GmmHandlesPlanner>(cfg, use_gmm ? LoadGmmModels(ctx.model_dirs) : nullptr);
+  return std::make_unique<GmmHandlesPlanner>(cfg, use_gmm ? LoadGmmModels(ctx.model_dirs, ctx.appearances) : nullptr);
 }
 
 }  // namespace
@@ -122,23 +122,64 @@ std::filesystem::path ShippedModelsDir() {
   return std::filesystem::path(PICKBENCH_MODELS_DIR) / "perception";
 }
 
-std::shared_ptr<const GmmModelSet> LoadGmmModels(const std::vector<std::filesystem::path>& dirs_in) {
+std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>> GmmModelFiles(
+    const std::vector<std::filesystem::path>& dirs_in) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const GmmModelSet>> cache;  // by file
+  std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>> out;
+  for (const auto& f : ModelFiles(DirsOrShipped(dirs_in), "_gmm.json")) {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::error_code ec;
+    const std::string key = f.lexically_normal().string() + "|" +
+                            std::to_string(std::filesystem::last_write_time(f, ec).time_since_epoch().count());
+    auto it = cache.find(key);
+    if (it == cache.end()) it = cache.emplace(key, std::make_shared<const GmmModelSet>(GmmModelSet::Load(f))).first;
+    out.emplace_back(f, it->second);
+  }
+  return out;
+}
+
+GmmModelChoice ChooseGmmModel(const std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>>& files,
+                              const std::string& name, const std::string& appearance) {
+  GmmModelChoice c;
+  for (const auto& [file, set] : files) {
+    auto it = set->objects.find(name);
+    if (it == set->objects.end()) continue;
+    if (appearance.empty() || it->second.appearance == appearance) {
+      if (!c.model) c.model = &it->second, c.file = file;
+    } else {
+      c.mismatched.push_back(file);
+    }
+  }
+  return c;
+}
+
+std::shared_ptr<const GmmModelSet> LoadGmmModels(const std::vector<std::filesystem::path>& dirs_in,
+                                                 const std::map<std::string, std::string>& appearances) {
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const GmmModelSet>> cache;
   const auto dirs = DirsOrShipped(dirs_in);
-  std::lock_guard<std::mutex> lock(mutex);
-  if (auto it = cache.find(Key(dirs)); it != cache.end()) return it->second;
-  const auto files = ModelFiles(dirs, "_gmm.json");
+  std::string key = Key(dirs);
+  for (const auto& [n, a] : appearances) key += n + "=" + a + "\n";
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  const auto files = GmmModelFiles(dirs);
   if (files.empty())
     throw InputError(dirs.front().string() + ": no *_gmm.json model file (train one with pickbench train-gmm)");
   auto merged = std::make_shared<GmmModelSet>();
-  for (const auto& f : files) {
-    GmmModelSet set = GmmModelSet::Load(f);
-    merged->features = set.features;
-    for (auto& [name, m] : set.objects)
-      if (!merged->objects.count(name)) merged->objects.emplace(name, std::move(m));
+  for (const auto& [f, set] : files) {
+    merged->features = set->features;
+    for (const auto& [name, m] : set->objects) {
+      if (merged->objects.count(name)) continue;
+      const auto a = appearances.find(name);
+      const GmmModelChoice c = ChooseGmmModel(files, name, a == appearances.end() ? "" : a->second);
+      if (c.model) merged->objects.emplace(name, *c.model);
+    }
   }
-  return cache[Key(dirs)] = merged;
+  std::lock_guard<std::mutex> lock(mutex);
+  return cache[key] = merged;
 }
 
 std::shared_ptr<const HistogramDetectorModel> LoadHistogramModels(const std::vector<std::filesystem::path>& dirs_in) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,6 +30,11 @@ struct PlannerContext {
   // Folders with trained models (*_gmm.json and their *_gmm_histogram.json), searched in
   // order: the first folder that has an object's model wins. Empty: the shipped models/perception.
   std::vector<std::filesystem::path> model_dirs;
+  // What each object of the scene looks like (ObjectAppearance of pipeline/campaign/
+  // object_library.h, by name): a trained model serves an object only when the appearance it was
+  // trained on is this one, so that two objects of the same name in different scenarios never
+  // share a model. Empty: the first model of the name (in model_dirs order) serves.
+  std::map<std::string, std::string> appearances;
 };
 
 struct PlannerInfo {
@@ -52,10 +58,25 @@ std::unique_ptr<GraspPlanner> MakePlanner(const std::string& name, const Planner
 
 // The shipped model folder, models/perception of this source tree.
 std::filesystem::path ShippedModelsDir();
-// Every *_gmm.json of the folders merged into one set (per object, the first folder in order,
-// then the first file in name order, wins), loaded once per process and folder list. Throws
-// InputError when no folder holds a model file.
-std::shared_ptr<const GmmModelSet> LoadGmmModels(const std::vector<std::filesystem::path>& dirs);
+// Every *_gmm.json of the folders (empty: the shipped folder), in search order (the folders in
+// order, each folder's files in name order), loaded once per process.
+std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>> GmmModelFiles(
+    const std::vector<std::filesystem::path>& dirs);
+// The model that serves object `name` of appearance `appearance` ("": any): the first in search
+// order whose recorded appearance is that one; `mismatched` lists the files that hold a model of
+// the name trained on another object (or on one they did not record).
+struct GmmModelChoice {
+  const GmmObjectModel* model = nullptr;
+  std::filesystem::path file;
+  std::vector<std::filesystem::path> mismatched;
+};
+GmmModelChoice ChooseGmmModel(const std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>>& files,
+                              const std::string& name, const std::string& appearance);
+// The models of the folders merged into one set: per object the one ChooseGmmModel picks for
+// its appearance in `appearances` (absent there: the first of its name). Loaded once per
+// process, folder list and appearances. Throws InputError when no folder holds a model file.
+std::shared_ptr<const GmmModelSet> LoadGmmModels(const std::vector<std::filesystem::path>& dirs,
+                                                 const std::map<std::string, std::string>& appearances = {});
 // The same for the histogram detector's templates (*_histogram.json).
 std::shared_ptr<const HistogramDetectorModel> LoadHistogramModels(const std::vector<std::filesystem::path>& dirs);
 

@@ -1,4 +1,5 @@
 #include "pipeline/results/report_html.h"
+#include "pipeline/results/scene_view.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -289,26 +290,47 @@ std::string Tables(const Summary& s) {
 
 std::string Placeholder(const std::string& text) { return "<div class=\"placeholder\">" + H(text) + "</div>"; }
 
+std::string ImageFileHtml(const std::string& rel, const std::string& alt, const std::filesystem::path& out_dir,
+                          const ReportOptions& o, int width);
+
 std::string ImageHtml(const TrialRecord& r, const std::filesystem::path& out_dir, const ReportOptions& o) {
   if (!r.image) return Placeholder("no image captured");
-  const std::filesystem::path file = out_dir / *r.image;
+  return ImageFileHtml(*r.image, r.Describe(), out_dir, o, o.image_width);
+}
+
+// The grasp strip (approach, close, lift, hold from the recording camera) under the capture, and
+// the link to the trial's 3D view when its page was written.
+std::string TrialExtrasHtml(const TrialRecord& r, const std::filesystem::path& out_dir, const ReportOptions& o) {
+  std::string h;
+  if (r.strip_image) h += ImageFileHtml(*r.strip_image, "grasp strip: " + r.Describe(), out_dir, o, o.image_width);
+  if (r.view) {
+    const std::string page = TrialViewPage(*r.view);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(out_dir / page, ec)) h += "<a class=\"view\" href=\"" + H(page) + "\">3D view</a>";
+  }
+  return h;
+}
+
+std::string ImageFileHtml(const std::string& rel, const std::string& alt, const std::filesystem::path& out_dir,
+                          const ReportOptions& o, int width) {
+  const std::filesystem::path file = out_dir / rel;
   cv::Mat bgr;
   try {
     bgr = cv::imread(file.string(), cv::IMREAD_COLOR);
   } catch (const cv::Exception&) {
     bgr.release();
   }
-  if (bgr.empty()) return Placeholder("image missing or unreadable: " + *r.image);
-  if (bgr.cols > o.image_width) {
-    const int h = std::max(1, int(std::lround(double(bgr.rows) * o.image_width / bgr.cols)));
+  if (bgr.empty()) return Placeholder("image missing or unreadable: " + rel);
+  if (bgr.cols > width) {
+    const int h = std::max(1, int(std::lround(double(bgr.rows) * width / bgr.cols)));
     cv::Mat small;
-    cv::resize(bgr, small, cv::Size(o.image_width, h), 0, 0, cv::INTER_AREA);
+    cv::resize(bgr, small, cv::Size(width, h), 0, 0, cv::INTER_AREA);
     bgr = small;
   }
   std::vector<uchar> jpeg;
   if (!cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality}))
-    return Placeholder("JPEG encoding failed: " + *r.image);
-  return "<img alt=\"" + H(r.Describe()) + "\" width=\"" + std::to_string(bgr.cols) + "\" height=\"" +
+    return Placeholder("JPEG encoding failed: " + rel);
+  return "<img alt=\"" + H(alt) + "\" width=\"" + std::to_string(bgr.cols) + "\" height=\"" +
          std::to_string(bgr.rows) + "\" src=\"data:image/jpeg;base64," + Base64(jpeg.data(), jpeg.size()) + "\">";
 }
 
@@ -339,11 +361,11 @@ std::string Gallery(const std::vector<TrialRecord>& input, const std::filesystem
   const std::size_t shown = std::min<std::size_t>(order.size(), o.max_gallery);
   std::ostringstream h;
   h << "<h2>Trials</h2>\n<p class=\"note\">Showing " << shown << " of " << input.size() << " records (" << failures
-    << " failures), failures first, each scenario and planner in turn. Each image is the captured colour frame with the executed handle drawn.</p>\n";
+    << " failures), failures first, each scenario and planner in turn. Each first image is the captured colour frame with the executed handle drawn; below it, where recorded, the grasp from the recording camera (approach, close, lift, hold) and a link to the trial's 3D view.</p>\n";
   h << "<div class=\"gallery\">\n";
   for (std::size_t i = 0; i < shown; ++i) {
     const TrialRecord& r = *order[i];
-    h << "<figure>" << ImageHtml(r, out_dir, o) << "<figcaption><b>" << H(r.scenario) << "</b> trial " << r.trial;
+    h << "<figure>" << ImageHtml(r, out_dir, o) << TrialExtrasHtml(r, out_dir, o) << "<figcaption><b>" << H(r.scenario) << "</b> trial " << r.trial;
     if (r.declutter) h << " pick " << r.pick;
     h << " &middot; " << H(r.planner) << " &middot; <span class=\"outcome " << (r.success() ? "success" : "failure")
       << "\">" << H(r.outcome) << "</span>";
@@ -408,6 +430,7 @@ bool WriteResults(const std::vector<nlohmann::json>& records, const SuccessThres
   const Summary s = Summarize(records, thresholds);
   WriteSummaryJson(s, out_dir / "summary.json");
   WriteSummaryMarkdown(s, out_dir / "summary.md");
+  WriteTrialViews(records, out_dir, options.max_gallery);  // the gallery's 3D views, linked from report.html
   WriteReportHtml(s, records, out_dir, out_dir / "report.html", options);
   return WriteJUnitXml(s, out_dir / "junit.xml");
 }

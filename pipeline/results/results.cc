@@ -228,6 +228,9 @@ TrialRecord ParseTrialRecord(const nlohmann::json& j, const std::string& where) 
   r.lift_height_m = OptNumber(j, "lift_height_m", where, 0);
   r.image = NullableString(j, "image", where);
   if (r.image && r.image->empty()) Bad(where, "image", "empty path (use null for no image)");
+  if (j.contains("strip_image")) r.strip_image = NullableString(j, "strip_image", where);
+  if (j.contains("after_image")) r.after_image = NullableString(j, "after_image", where);
+  if (j.contains("view")) r.view = NullableString(j, "view", where);
   r.round_end = NullableString(j, "round_end", where);
   r.pickbench_version = OptString(j, "pickbench_version", where);
   r.mujoco_version = OptString(j, "mujoco_version", where);

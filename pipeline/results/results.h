@@ -53,6 +53,9 @@ struct TrialRecord {
   std::string outcome, stage, message;
   double lift_height_m = 0;
   std::optional<std::string> image;      // relative to the out dir
+  std::optional<std::string> strip_image;  // the grasp seen from the recording camera: approach, close, lift, hold
+  std::optional<std::string> after_image;  // the recording camera after the lift
+  std::optional<std::string> view;         // the 3D view's data (<trial>.view.json; its page <trial>.view.html)
   std::optional<std::string> round_end;  // declutter, last pick of a round
   std::string pickbench_version, mujoco_version;
   std::map<std::string, double> timings;  // numeric timings; stages as "stage:<name>"
