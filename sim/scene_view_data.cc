@@ -39,6 +39,14 @@ ViewRecorder::ViewRecorder(const SimState& state, double rate_hz) : period_(1.0 
     const int type = m->geom_type[g];
     if (type == mjGEOM_HFIELD || type < 0 || type > mjGEOM_MESH) continue;
     const float* rgba = m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
+    // A textured object is drawn in its scenario colour (the page has no textures).
+    float object_rgba[4];
+    if (const int inst = scene.geom_instance()[g]; inst > 0 && m->geom_matid[g] >= 0 && m->mat_texid[m->geom_matid[g]] >= 0) {
+      const Eigen::Vector3d& c = scene.scenario().objects.at(inst - 1).color;
+      object_rgba[0] = static_cast<float>(c.x()), object_rgba[1] = static_cast<float>(c.y());
+      object_rgba[2] = static_cast<float>(c.z()), object_rgba[3] = 1.0f;
+      rgba = object_rgba;
+    }
     if (rgba[3] <= 0.01f) continue;
     const int body = m->geom_bodyid[g];
     used[body] = true;

@@ -43,6 +43,7 @@ std::string ScoreOutcome(const PickCycleResult& cycle, const SimWorld& world, co
   const double z0 = world.settled[target].translation().z();
   out.final_rise = s.ObjectPose(target).translation().z() - z0;
   out.lift_height = world.target_max_rise;
+  out.max_rise = world.target_max_rise_any;
   out.held_at_end = world.HeldBetweenPads(target);
   out.target_out_of_bin = !scene.bin().Contains(s.ObjectPose(target).translation(), 0.0);
   out.displacement.clear();

@@ -80,10 +80,9 @@ void SimWorld::Step() {
       }
     }
   }
-  if (HeldBetweenPads(target_)) {
-    const double rise = state_.ObjectPose(target_).translation().z() - settled[target_].translation().z();
-    target_max_rise = std::max(target_max_rise, rise);
-  }
+  const double rise = state_.ObjectPose(target_).translation().z() - settled[target_].translation().z();
+  target_max_rise_any = std::max(target_max_rise_any, rise);
+  if (HeldBetweenPads(target_)) target_max_rise = std::max(target_max_rise, rise);
   if (observer) observer(nullptr);
 }
 

@@ -43,6 +43,7 @@ class SimWorld {
   double collision_depth = 0.003;  // m
   std::optional<std::string> collision;  // first robot-to-cell contact: "part vs obstacle"
   double target_max_rise = 0;      // m, above its settled height, while held between the pads
+  double target_max_rise_any = 0;  // m, above its settled height, at any moment
   std::vector<Eigen::Isometry3d> settled;  // object poses when the world was made
   std::optional<std::vector<Eigen::Isometry3d>> at_close;  // object poses when closing began
 

@@ -42,6 +42,8 @@ int RunRender(const RenderOptions& opt) {
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
   const DepthNoiseProfile noise = ParseDepthNoiseProfile(sc.cell.camera.noise);
   auto scene = SimScene::Build(sc);
+  // A density gives the mass from the volume, known once the scene is built (truth.json's mass).
+  for (std::size_t i = 0; i < sc.objects.size(); ++i) sc.objects[i].mass = scene->objects()[i].mass;
   int camera_id = scene->wrist_camera_id();
   if (opt.camera == "fixed") {
     if (scene->fixed_camera_id() < 0)

@@ -40,6 +40,10 @@ std::vector<MissingModel> FindMissingModels(const std::vector<Scenario>& scenari
       MissingModel m{sc.name, o, "", sc.file};
       if (c.mismatched.empty()) {
         m.reason = "no model of that name";
+      } else if (c.unrecorded) {
+        m.reason = "the model of that name in " + c.mismatched.front().lexically_normal().string() +
+                   " does not record the object it was trained on (written before pickbench recorded it), so it "
+                   "cannot be told to be this one";
       } else {
         m.reason = "the model of that name in " + c.mismatched.front().lexically_normal().string() +
                    " was trained on another object (its shape, size, colour, texture or mesh differ)";

@@ -32,6 +32,7 @@ nlohmann::json TrialResult::ToJson() const {
   j["scored_by"] = scored_by;
   j["lift_height_m"] = lift_height;
   j["final_rise_m"] = final_rise;
+  j["max_rise_m"] = max_rise;
   j["target_out_of_bin"] = target_out_of_bin;
   j["held_at_end"] = held_at_end;
   nlohmann::json d = nlohmann::json::object();

@@ -35,6 +35,7 @@ struct TrialResult {
   // What the scorer measured (the simulator: from the physics; absent checks stay 0 / false).
   double lift_height = 0;     // m, highest rise of the target while held between the pads
   double final_rise = 0;      // m, rise of the target at the end
+  double max_rise = 0;        // m, highest rise of the target at any moment (held or not: tipped, pushed)
   bool target_out_of_bin = false;
   bool held_at_end = false;
   std::vector<std::pair<std::string, double>> displacement;  // non-targets, m, end vs settled

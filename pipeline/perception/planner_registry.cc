@@ -149,6 +149,7 @@ GmmModelChoice ChooseGmmModel(const std::vector<std::pair<std::filesystem::path,
       if (!c.model) c.model = &it->second, c.file = file;
     } else {
       c.mismatched.push_back(file);
+      c.unrecorded = c.unrecorded || it->second.appearance.empty();
     }
   }
   return c;

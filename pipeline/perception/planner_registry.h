@@ -69,6 +69,7 @@ struct GmmModelChoice {
   const GmmObjectModel* model = nullptr;
   std::filesystem::path file;
   std::vector<std::filesystem::path> mismatched;
+  bool unrecorded = false;  // one of them records no appearance (written before pickbench recorded it)
 };
 GmmModelChoice ChooseGmmModel(const std::vector<std::pair<std::filesystem::path, std::shared_ptr<const GmmModelSet>>>& files,
                               const std::string& name, const std::string& appearance);

@@ -52,7 +52,7 @@ constexpr const char* kViewerJs = R"JS(
 (function () {
   const D = VIEW;
   const G = D.geometry;
-  const W = window.innerWidth, H = window.innerHeight;
+  const W = document.documentElement.clientWidth || window.innerWidth, H = document.documentElement.clientHeight || window.innerHeight;
   const renderer = new THREE.WebGLRenderer({antialias: true, preserveDrawingBuffer: true});
   renderer.setPixelRatio(1);
   renderer.setSize(W, H);
@@ -160,6 +160,10 @@ constexpr const char* kViewerJs = R"JS(
     label.textContent = 't = ' + f.t.toFixed(2) + ' s (' + (i + 1) + '/' + F.length + ')';
   }
   function draw() { renderer.render(scene, camera); }
+  window.addEventListener('resize', () => {
+    const w = document.documentElement.clientWidth, h = document.documentElement.clientHeight;
+    renderer.setSize(w, h); camera.aspect = w / h; camera.updateProjectionMatrix(); draw();
+  });
   slider.addEventListener('input', () => { show(+slider.value); draw(); });
   document.getElementById('cloud').addEventListener('change', e => { if (cloud) cloud.visible = e.target.checked; draw(); });
   document.getElementById('handles').addEventListener('change', e => { handles.visible = e.target.checked; draw(); });
@@ -187,7 +191,7 @@ std::string SceneViewHtml(const nlohmann::json& view, const std::string& three_j
   if (!info.value("outcome", std::string()).empty()) sub += ": " + info.value("outcome", std::string());
   std::string h;
   h += "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>" + Html(title) + "</title>\n";
-  h += "<style>body{margin:0;overflow:hidden;font:13px sans-serif}#ui{position:absolute;top:0;left:0;right:0;"
+  h += "<style>html,body{margin:0;height:100%;overflow:hidden;font:13px sans-serif}#ui{position:absolute;top:0;left:0;right:0;"
        "padding:6px 10px;background:rgba(255,255,255,.85);display:flex;gap:14px;align-items:center}"
        "#t{flex:1}</style></head>\n<body>\n<div id=\"ui\"><b>" + Html(title) + "</b><span>" + Html(sub) +
        "</span><label><input type=\"checkbox\" id=\"cloud\" checked> point cloud</label>"
