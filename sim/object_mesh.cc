@@ -317,7 +317,6 @@ ObjectMesh ImportObjectMesh(const ObjectConfig& o, const std::string& where) {
   const ConvexHull whole = ComputeConvexHull(out.vertices, &why);
   if (!whole.ok()) throw InputError(where + ": mesh " + name + " spans no volume: " + why);
   out.hull_volume = whole.volume;
-  const std::string key = "collision";
   switch (o.collision.mode) {
     case CollisionMode::kHull:
       out.parts.push_back(whole);
@@ -378,7 +377,6 @@ ObjectMesh ImportObjectMesh(const ObjectConfig& o, const std::string& where) {
     for (const auto& t : tri) v += out.vertices[t[0]].dot(out.vertices[t[1]].cross(out.vertices[t[2]])) / 6;
     if (std::abs(v) > 1e-12 && std::abs(v) <= out.hull_volume * 1.001) out.volume = std::abs(v);
   }
-  (void)key;
   return out;
 }
 

@@ -72,7 +72,8 @@ ViewRecorder::ViewRecorder(const SimState& state, double rate_hz) : period_(1.0 
   }
   const BinGeometry& bin = scene.bin();
   const Eigen::Vector3d c = bin.X_WN * Eigen::Vector3d(0, 0, 0.05);
-  const Eigen::Vector3d eye = bin.X_WN * Eigen::Vector3d(-0.9, -0.55, 0.55);
+  // In front of the opening (N: x into the bin), a little to the side, below the shelf above.
+  const Eigen::Vector3d eye = bin.X_WN * Eigen::Vector3d(-0.8, -0.2, 0.5);
   geometry_ = {{"geoms", geoms}, {"bodies", bodies}, {"moving", moving_},
                {"look_at", {R4(c.x()), R4(c.y()), R4(c.z())}}, {"eye", {R4(eye.x()), R4(eye.y()), R4(eye.z())}}};
   Sample(state, true);

@@ -122,7 +122,7 @@ struct CollisionConfig {
 };
 
 // Length unit of a mesh file's coordinates (multiplies `scale`). glTF is metres by its
-// specification; assimp 5.2 does not apply a COLLADA file's <unit>: give it here.
+// specification; assimp already converts a COLLADA file's <unit> to metres (tests/sim/generated_meshes_test.cc).
 enum class MeshUnits { kM, kCm, kMm, kInch };
 inline constexpr std::array<std::pair<const char*, MeshUnits>, 4> ConfigEnumNames(MeshUnits) {
   return {{{"m", MeshUnits::kM}, {"cm", MeshUnits::kCm}, {"mm", MeshUnits::kMm}, {"inch", MeshUnits::kInch}}};

@@ -24,7 +24,7 @@ const std::filesystem::path kModels = "/usr/share/assimp/models";
 
 ObjectConfig MeshObject(const std::filesystem::path& file) {
   ObjectConfig o;
-  o.name = "m";
+  o.name = file.stem().string();  // (a literal trips GCC 12 -Wrestrict, a false positive)
   o.shape = Shape::kMesh;
   o.mesh_file = file;
   return o;

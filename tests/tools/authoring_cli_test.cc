@@ -45,8 +45,7 @@ objects:
   - name: duck
     shape: mesh
     mesh: )") + kDuck + R"(
-    units: cm
-    scale: 4.5
+    scale: 0.045
     collision: {mode: decompose, max_parts: 6, voxels: 24}
     mass: 0.12
     color: [0.95, 0.8, 0.1]
