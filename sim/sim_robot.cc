@@ -178,7 +178,8 @@ void SimArm::Stop() {
 MotionResult SimGripper::Move(double width_m, double force_n, double timeout_s) {
   MotionResult r;
   SimState& s = world_.state();
-  if (width_m < s.gripper().Opening(s.data()) - 0.005 && !world_.at_close) {
+  const bool close = width_m < SimWorld::kCloseBelow && width_m < s.gripper().Opening(s.data()) - 0.005;
+  if (close && !world_.at_close) {
     std::vector<Eigen::Isometry3d> poses;
     for (int i = 0; i < static_cast<int>(s.scene().objects().size()); ++i) poses.push_back(s.ObjectPose(i));
     world_.at_close = poses;
@@ -196,7 +197,7 @@ MotionResult SimGripper::Move(double width_m, double force_n, double timeout_s) 
     world_.Step();
   }
   r.duration = s.time() - t0;
-  if (world_.observer) world_.observer("gripper");
+  if (world_.observer) world_.observer(close ? "close" : "gripper");
   return r;
 }
 

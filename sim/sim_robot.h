@@ -37,7 +37,8 @@ class SimWorld {
   bool HeldBetweenPads(int object_index) const;
 
   // Called after every physics step with nullptr and at the end of each arm motion ("arm"), hold
-  // ("hold") and gripper move ("gripper"): the trial recorder (sim/trial_recorder.h) samples there.
+  // ("hold") and gripper move ("close" for the close, else "gripper"): the trial recorder
+  // (sim/trial_recorder.h) samples there.
   std::function<void(const char* event)> observer;
 
   double collision_depth = 0.003;  // m
@@ -45,7 +46,10 @@ class SimWorld {
   double target_max_rise = 0;      // m, above its settled height, while held between the pads
   double target_max_rise_any = 0;  // m, above its settled height, at any moment
   std::vector<Eigen::Isometry3d> settled;  // object poses when the world was made
-  std::optional<std::vector<Eigen::Isometry3d>> at_close;  // object poses when closing began
+  // Object poses when closing began: the first gripper command to a width below kCloseBelow
+  // (the pick cycle closes to 0; pre-shaping to a handle's opening before the approach is no close).
+  std::optional<std::vector<Eigen::Isometry3d>> at_close;
+  static constexpr double kCloseBelow = 0.01;  // m, the smallest object the RG2 can hold (scenarios/README.md)
 
  private:
   SimState& state_;

@@ -21,7 +21,7 @@ void TrialRecorder::Observe(const char* event) {
     if (e == "arm") approach_ = Tile();
     return;
   }
-  if (!closed_ && e == "gripper") {
+  if (!closed_ && e == "close") {
     closed_ = true;
     close_ = Tile();
     return;

@@ -22,7 +22,7 @@ class TrialRecorder {
  public:
   TrialRecorder(SimWorld& world, Renderer& renderer, std::vector<RenderLight> lights);
   // SimWorld's observer: nullptr after a physics step, else the motion that just ended
-  // ("arm", "gripper", "hold").
+  // ("arm", "gripper", "close", "hold").
   void Observe(const char* event);
   // After the cycle: the strip, the frame after the lift and the view into `out`.
   void Finish(const PickCycleResult& cycle, TrialResult& out);
