@@ -216,8 +216,9 @@ TEST(GeneratedMeshes, AnLShapeCollidesThroughPartsThatLeaveItsCornerEmpty) {
   WriteObj(dir / "l.obj", {a, b});
   WriteObj(dir / "arm_a.obj", {a});
   WriteObj(dir / "arm_b.obj", {b});
-  // The empty corner of the L, in the object frame (centred on the L's box: 50, 50, 20 mm).
-  const V corner = V(0.075, 0.075, 0.02) - V(0.05, 0.05, 0.02);
+  // A point of the L's empty corner inside its hull (which cuts the corner along x + y = 130 mm),
+  // 20 mm from both arms, in the object frame (centred on the L's box: 50, 50, 20 mm).
+  const V corner = V(0.05, 0.05, 0.02) - V(0.05, 0.05, 0.02);
   const double l_volume = (0.1 * 0.03 + 0.03 * 0.07) * 0.04;
 
   ObjectConfig hull = MeshObject(dir / "l.gltf");
