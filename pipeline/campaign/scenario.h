@@ -169,6 +169,7 @@ struct ObjectConfig {
   // model trained on another object of the same name is told apart by it
   // (pipeline/campaign/object_library.h ObjectAppearance).
   std::string appearance;
+  double friction_scale = 1.0;             // factor on the friction (perturbed runs), not a file key
 
   PB_CONFIG_STRUCT;
   template <class V>
