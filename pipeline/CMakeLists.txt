@@ -20,6 +20,9 @@ pickbench_module(perception DEPS pickbench_robot pickbench_pcl)
 target_link_libraries(pickbench_perception PRIVATE Ceres::ceres)
 pickbench_module(pick DEPS pickbench_perception)
 pickbench_module(results DEPS pickbench_core)
+# three.js for the 3D views (tools/setup installs it there with npm; not in the repository).
+target_compile_definitions(pickbench_results PRIVATE PICKBENCH_SOURCE_WEB_DIR="${PROJECT_SOURCE_DIR}/build/web"
+  PICKBENCH_BINARY_WEB_DIR="${PROJECT_BINARY_DIR}/web")
 pickbench_module(campaign DEPS pickbench_pick pickbench_results)
 pickbench_module(validation DEPS pickbench_campaign Ceres::ceres)
 

@@ -3,6 +3,7 @@
 #include <optional>
 #include <opencv2/imgcodecs.hpp>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/camera_info.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/config.h"
@@ -40,9 +41,12 @@ int RunRender(const RenderOptions& opt) {
   PrepareOutputFolder(opt.out, "--out");
   Scenario sc = LoadScenario(opt.scenario, CellOption(opt.cell));
   const std::uint64_t seed = opt.seed ? ParseSeedOption("--seed", *opt.seed) : sc.seed;
+  sc = ScenarioForSeed(sc, seed);  // the objects of this seed's scene (library draws)
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
   const DepthNoiseProfile noise = ParseDepthNoiseProfile(sc.cell.camera.noise);
   auto scene = SimScene::Build(sc);
+  // A density gives the mass from the volume, known once the scene is built (truth.json's mass).
+  for (std::size_t i = 0; i < sc.objects.size(); ++i) sc.objects[i].mass = scene->objects()[i].mass;
   int camera_id = scene->wrist_camera_id();
   if (opt.camera == "fixed") {
     if (scene->fixed_camera_id() < 0)

@@ -17,6 +17,7 @@ enum class RngStream : std::uint64_t {
   kDetector = 5,
   kPlanner = 6,
   kPerturbation = 7,
+  kObjects = 8,  // which library entries a scene draws, their sizes and colours
 };
 
 // SplitMix64 finaliser: a bijective mix, so distinct inputs give unrelated seeds.
