@@ -14,7 +14,7 @@ struct OutcomeInfo {
   const char* meaning;
 };
 
-inline constexpr std::array<OutcomeInfo, 15> kOutcomeInfo = {{
+inline constexpr auto kOutcomeInfo = std::to_array<OutcomeInfo>({
     {"success", "the target rose at least scoring.min_lift, left the bin and was held between both pads after the hold"},
     {"no_detection", "the planner did not find the target in the frame"},
     {"no_grasp", "the planner found the target but returned no handle"},
@@ -31,7 +31,7 @@ inline constexpr std::array<OutcomeInfo, 15> kOutcomeInfo = {{
     {"unsettled", "the seeded scene did not come to rest before the pick (the record names the object)"},
     {"error", "the trial could not run: its worker died or an internal error (the message says why)"},
     {"dry_run", "the real backend planned and checked every motion without moving (no --execute); not scored"},
-}};
+});
 
 // The outcome names alone, in the order above.
 inline constexpr std::array<const char*, kOutcomeInfo.size()> kOutcomes = [] {

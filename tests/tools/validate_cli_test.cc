@@ -54,7 +54,9 @@ TEST(ValidateCli, CoarseDefaultCellWritesMapsAndReportsAndExitsByTheTable) {
   const nlohmann::json j = Report(dir / "out");
   EXPECT_EQ(j.at("go").get<bool>(), r.code == 0) << r.output;
   for (const auto& row : j.at("table")) {
-    if (row.at("status") == "fail") EXPECT_EQ(r.code, 1) << row.dump();
+    if (row.at("status") == "fail") {
+      EXPECT_EQ(r.code, 1) << row.dump();
+    }
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "out" / "map_box_standing.png"));
   const std::string html = ReadInputFile(dir / "out" / "report.html", "report");
