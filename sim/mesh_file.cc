@@ -28,7 +28,8 @@ void CheckPlyHeader(std::string_view bytes, const std::string& what) {
     if (nl == std::string_view::npos) nl = header.size();
     std::string_view line = header.substr(pos, nl - pos);
     pos = nl + 1;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    // Trailing blanks and CR are allowed (assimp's own sample files have them).
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.remove_suffix(1);
     if (line == "end_header") return;
     if (line.substr(0, 8) != "element ") continue;
     const std::size_t sp = line.rfind(' ');

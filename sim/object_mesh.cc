@@ -17,6 +17,7 @@
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
 #include "sim/convex_decomposition.h"
+#include "sim/mesh_file.h"
 
 namespace pb {
 
@@ -88,6 +89,13 @@ void Walk(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, R
 }
 
 RawScene LoadRaw(const std::filesystem::path& file, const std::string& where) {
+  // Self-contained formats are first read and checked from their bytes (sim/mesh_file.h: the
+  // file's kind and size, a PLY header's counts before assimp allocates for them, face indices,
+  // finite vertices); glTF and COLLADA reference other files and are read from disk below, with
+  // assimp's own validation.
+  std::string ext = file.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext == ".ply" || ext == ".stl" || ext == ".obj") ReadMeshFile(file, where, aiProcess_Triangulate);
   const aiScene* scene =
       aiImportFile(file.string().c_str(), aiProcess_ValidateDataStructure | aiProcess_Triangulate |
                                               aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);

@@ -50,10 +50,13 @@ bool IsMeshFormat(const std::string& ext) {
 }
 
 void RequireFile(const ConfigCheck& c, const char* key, const std::filesystem::path& file, const char* what) {
-  std::error_code ec;
-  c.Require(std::filesystem::is_regular_file(file, ec), key,
-            std::string(what) + " not found: " + file.lexically_normal().string() +
-                (file.is_absolute() ? "" : " (relative to the working directory)"));
+  // A regular file (never a FIFO, a device, a folder or a link loop: core/file_io.h).
+  const std::string problem = InputFileProblem(file);
+  c.Require(problem.empty(), key,
+            problem == "no such file"
+                ? std::string(what) + " not found: " + file.lexically_normal().string() +
+                      (file.is_absolute() ? "" : " (relative to the working directory)")
+                : std::string(what) + " " + file.string() + ": " + problem);
 }
 
 }  // namespace

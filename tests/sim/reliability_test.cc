@@ -387,7 +387,8 @@ TEST(SceneMeshes, AFaceIndexOutOfRangeIsBadInputNamingTheKey) {
   bad.replace(bad.rfind("3 1 2 3"), 7, "3 1 2 70000000");
   Write(dir, "m.ply", bad);
   const std::string e = BuildError(dir / "s.yaml");
-  EXPECT_NE(e.find("s.yaml:2: objects[0].mesh: mesh " + (dir / "m.ply").string() + ": cannot read: "), std::string::npos) << e;
+  EXPECT_NE(e.find("s.yaml:2: objects[0].mesh"), std::string::npos) << e;
+  EXPECT_NE(e.find("mesh " + (dir / "m.ply").string() + ": cannot read: "), std::string::npos) << e;
   // A header that claims a billion vertices is refused before assimp reserves memory for them.
   std::string huge = kTetraPly;
   huge.replace(huge.find("element vertex 4"), 16, "element vertex 1000000000");

@@ -54,7 +54,7 @@ TEST(Scenario, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(ParseError(std::string(kOneBox) + "colour: 3\n"),
             "test.yaml:7: colour: unknown key (allowed: camera, campaign, cell, description, gripper, "
             "light_variation, lights, name, objects, physics, pick, placement, rack, robot, safety, scoring, "
-            "seed, target)");
+            "seed, seed_name, target)");
   const std::string nested = std::string("rack: {bin_widht: 0.3}\n") + kOneBox;
   EXPECT_NE(ParseError(nested).find("test.yaml:1: rack.bin_widht: unknown key"), std::string::npos)
       << ParseError(nested);
