@@ -154,7 +154,7 @@ TEST(ReliabilityCli, ABadMeshIsBadInputInRenderAndInARun) {
   const ProcessResult r = Pickbench({"render", scenario, "--out", (dir / "out").string()}, 60);
   EXPECT_EXIT_CODE(r, 2);
   EXPECT_TRUE(Has(r.output, "mesh.yaml:2: objects[0].mesh")) << r.output;
-  EXPECT_TRUE(Has(r.output, (dir / "m.ply").string() + ": Validation failed")) << r.output;
+  EXPECT_TRUE(Has(r.output, "mesh " + (dir / "m.ply").string() + ": cannot read: Validation failed")) << r.output;
   EXPECT_TRUE(Has(r.output, "out of range")) << r.output;
   const ProcessResult run = Pickbench({"run", scenario, "--trials", "2", "--jobs", "1", "--out", (dir / "run").string()}, 60);
   EXPECT_EXIT_CODE(run, 2);  // bad input found in the worker stops the run
