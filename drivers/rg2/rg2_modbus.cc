@@ -200,17 +200,26 @@ Rg2MoveResult Rg2Client::Move(double width_m, double force_n, double timeout_s,
   const auto sleep = [&] {
     std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_interval_s));
   };
-  // The gripper ignores commands while busy: wait for it first.
+  // The gripper ignores commands while busy: wait for it first (and again when it turned busy
+  // between that wait and the command, e.g. from another client's command).
   Rg2Status s = ReadStatus();
-  while (s.busy() && !s.safety_error()) {
-    if (Elapsed(t0) > timeout_s) return done(Rg2MoveStatus::kTimeout, s, "still busy from an earlier command");
-    sleep();
-    s = ReadStatus();
+  for (;;) {
+    while (s.busy() && !s.safety_error()) {
+      if (Elapsed(t0) > timeout_s) return done(Rg2MoveStatus::kTimeout, s, "still busy from an earlier command");
+      sleep();
+      s = ReadStatus();
+    }
+    if (s.safety_error() || s.safety_switch_triggered()) {
+      return done(Rg2MoveStatus::kSafetyError, s, "safety error before the command (power-cycle the tool)");
+    }
+    try {
+      r.command = SendGrip(width_m, force_n, false);
+      break;
+    } catch (const Rg2Error&) {
+      s = ReadStatus();  // a Modbus failure throws here too
+      if (!s.busy() || Elapsed(t0) > timeout_s) throw;
+    }
   }
-  if (s.safety_error() || s.safety_switch_triggered()) {
-    return done(Rg2MoveStatus::kSafetyError, s, "safety error before the command (power-cycle the tool)");
-  }
-  r.command = SendGrip(width_m, force_n, false);
   const double target = r.command.width_tenth_mm * 1e-4;
   const auto sent = Clock::now();
   bool seen_busy = false;
