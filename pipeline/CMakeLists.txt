@@ -16,10 +16,16 @@ target_include_directories(pickbench_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(pickbench_core PUBLIC PICKBENCH_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 pickbench_module(robot DEPS pickbench_core)
 pickbench_module(perception DEPS pickbench_robot pickbench_pcl)
+# The seed planners' fits (quadric_handles' nothing, +refine's primitives) use Ceres; only here.
+target_link_libraries(pickbench_perception PRIVATE Ceres::ceres)
 pickbench_module(pick DEPS pickbench_perception fcl ${OCTOMAP_LIBRARIES})
 target_include_directories(pickbench_pick SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 pickbench_module(results DEPS pickbench_core)
+# three.js for the 3D views (tools/setup installs it there with npm; not in the repository).
+target_compile_definitions(pickbench_results PRIVATE PICKBENCH_SOURCE_WEB_DIR="${PROJECT_SOURCE_DIR}/build/web"
+  PICKBENCH_BINARY_WEB_DIR="${PROJECT_BINARY_DIR}/web")
 pickbench_module(campaign DEPS pickbench_pick pickbench_results)
+pickbench_module(validation DEPS pickbench_campaign Ceres::ceres)
 
 # The build's version in the trial records: the project version and, in a git checkout,
 # `git describe` at configure time.
@@ -31,4 +37,4 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/campaign/records.cc PROP
 
 # Everything of pipeline/ in one name, for backends and tools.
 add_library(pickbench_pipeline INTERFACE)
-target_link_libraries(pickbench_pipeline INTERFACE pickbench_campaign)
+target_link_libraries(pickbench_pipeline INTERFACE pickbench_campaign pickbench_validation)

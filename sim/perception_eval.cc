@@ -13,12 +13,20 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "pipeline/campaign/object_library.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/image_io.h"
+#include "pipeline/perception/antipodal_segments_planner.h"
+#include "pipeline/perception/handle_overlay.h"
 #include "pipeline/pick/pick_cycle.h"
 #include "pipeline/perception/gmm_handles_planner.h"
+#include "pipeline/perception/quadric_handles_planner.h"
+#include "pipeline/perception/refine_stage.h"
 #include "pipeline/perception/histogram_detector.h"
+#include "pipeline/perception/planner_error.h"
 #include "pipeline/perception/truth_box_detector.h"
+#include "pipeline/perception/planner_registry.h"
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
 #include "sim/renderer.h"
@@ -45,10 +53,29 @@ PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file) {
   } else {
     s.histogram_model = s.histogram_model.lexically_normal();
   }
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(s.library, ec))
-    r.Fail(root["library"], "library", "no such scenario file: " + s.library.string());
+  // A regular file (never a FIFO or /dev/zero, which would block or fill the memory).
+  if (const std::string problem = InputFileProblem(s.library); !problem.empty())
+    r.Fail(root["library"], "library",
+           problem == "no such file" ? "no such scenario file: " + s.library.string()
+                                     : "scenario file " + s.library.string() + ": " + problem);
   return s;
+}
+
+PerceptionSuite PerceptionSuiteForScenario(const std::filesystem::path& scenario, const std::filesystem::path& gmm) {
+  PerceptionSuite s;
+  s.file = scenario;
+  s.name = scenario.stem().string();
+  s.library = scenario.lexically_normal();
+  s.gmm_model = gmm.empty() ? ScenarioModelsDir(scenario) / (s.name + "_gmm.json") : gmm.lexically_normal();
+  s.histogram_model = s.gmm_model;
+  s.histogram_model.replace_filename(s.gmm_model.stem().string() + "_histogram.json");
+  (void)LoadScenario(scenario);  // bad input is reported before any frame is rendered
+  return s;
+}
+
+bool IsPerceptionSuiteFile(const std::filesystem::path& file) {
+  const YAML::Node root = ParseYamlText(ReadConfigFile(file, "suite or scenario"), file);
+  return root.IsMap() && root["library"].IsDefined();
 }
 
 namespace {
@@ -66,7 +93,7 @@ std::uint64_t FrameSeed(std::uint64_t suite_seed, FramePurpose purpose, int kind
 
 // Settles `scenario` with `seed`, renders the wrist camera with the suite's noise.
 EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
-                           const PerceptionSuite& suite) {
+                           const PerceptionSuite& suite, bool meshes_are_targets) {
   auto scene = SimScene::Build(scenario);
   SimState state(scene);
   PlaceAndSettle(state, seed);
@@ -85,15 +112,19 @@ EvalFrame RenderSuiteFrame(const Scenario& scenario, std::uint64_t seed,
     const SceneObject& o = scene->objects()[k];
     f.instance_ids[o.name] = static_cast<int>(k) + 1;
     const ObjectTruth& t = f.truth[k];
-    if (t.visible_pixels >= suite.min_visible_pixels && ToPrimitive(o.shape) != Shape::kUnknown)
+    // A mesh has no primitive shape to score, but training takes its pixels like any other's.
+    if (t.visible_pixels >= suite.min_visible_pixels && (meshes_are_targets || ToPrimitive(o.shape) != Shape::kUnknown))
       f.targets.push_back({o.name, ToPrimitive(o.shape), static_cast<int>(k) + 1, t.visible_pixels});
   }
   return f;
 }
 
-Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int pose) {
+// One object alone: an explicit one as it is, a library entry drawn by the frame's seed (so that
+// training sees the sizes and colours its draws take).
+Scenario SingleObjectScenario(const Scenario& library, const CandidateEntry& candidate, int pose, std::uint64_t seed) {
   Scenario s = library;
-  ObjectConfig o = library.objects[object];
+  std::mt19937_64 rng = DeriveRng(seed, RngStream::kObjects);
+  ObjectConfig o = candidate.entry ? DrawEntry(*candidate.entry, rng) : candidate.object;
   o.pose.reset();
   s.objects = {o};
   s.target.name = o.name;
@@ -107,7 +138,8 @@ Scenario SingleObjectScenario(const Scenario& library, std::size_t object, int p
   return s;
 }
 
-Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed) {
+Scenario ClutterScenario(const Scenario& library_in, int count, std::uint64_t seed) {
+  const Scenario library = ScenarioForSeed(library_in, seed);  // the seed's library draws
   Scenario s = library;
   const int n = static_cast<int>(library.objects.size());
   if (count > 0 && count < n) {
@@ -129,15 +161,21 @@ Scenario ClutterScenario(const Scenario& library, int count, std::uint64_t seed)
 }  // namespace
 
 void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
-                       const std::function<void(const EvalFrame&)>& visit) {
+                       const std::function<void(const EvalFrame&)>& visit, const std::set<std::string>* only) {
   const Scenario library = LoadScenario(suite.library);
-  const int n = static_cast<int>(library.objects.size());
+  const bool train = purpose == FramePurpose::kTrain;
+  // Every object the library can show: its own and every entry its draws can pick.
+  std::vector<CandidateEntry> candidates;
+  for (auto& c : CandidateEntries(library))
+    if (!only || only->count(c.object.name)) candidates.push_back(std::move(c));
+  const int n = static_cast<int>(candidates.size());
   const int singles = purpose == FramePurpose::kEvaluate ? suite.single_poses
                                                          : (frames_per_object + 1) / 2;
   for (int oi = 0; oi < n; ++oi) {
     for (int p = 0; p < singles; ++p) {
-      const Scenario s = SingleObjectScenario(library, static_cast<std::size_t>(oi), p);
-      EvalFrame f = RenderSuiteFrame(s, FrameSeed(suite.seed, purpose, 1, oi, p), suite);
+      const std::uint64_t seed = FrameSeed(suite.seed, purpose, 1, oi, p);
+      const Scenario s = SingleObjectScenario(library, candidates[oi], p, seed);
+      EvalFrame f = RenderSuiteFrame(s, seed, suite, train);
       f.kind = "single";
       f.pose = p % 2 == 0 ? "upright" : "lying";
       f.index = oi * singles + p;
@@ -147,7 +185,7 @@ void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int f
   if (purpose == FramePurpose::kEvaluate) {
     for (int i = 0; i < suite.clutter_frames; ++i) {
       const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
-      EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+      EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite, false);
       f.kind = "clutter";
       f.pose = "pile";
       f.index = i;
@@ -158,16 +196,19 @@ void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int f
   // Training: cluttered frames until every object was visible in its share of them (a cap
   // keeps an object that hides under the others from looping for ever).
   const int want = frames_per_object - singles;
-  if (want <= 0 || n < 2) return;
+  const int in_scene = static_cast<int>(CandidateEntries(library).size());
+  if (want <= 0 || in_scene < 2 || n == 0) return;
   std::map<std::string, int> seen;
-  const int per_frame = suite.clutter_objects > 0 ? std::min(suite.clutter_objects, n) : n;
-  const int cap = 3 * (want * n + per_frame - 1) / per_frame + 3;
+  const int per_frame = suite.clutter_objects > 0 ? std::min(suite.clutter_objects, in_scene) : in_scene;
+  // A library draw shows a candidate in only some frames: the cap grows with the candidates the
+  // scene could show, not only those wanted.
+  const int cap = 3 * (want * in_scene + per_frame - 1) / per_frame + 3;
   for (int i = 0; i < cap; ++i) {
     bool done = true;
-    for (const auto& o : library.objects) done = done && seen[o.name] >= want;
+    for (const auto& c : candidates) done = done && seen[c.object.name] >= want;
     if (done) break;
     const std::uint64_t seed = FrameSeed(suite.seed, purpose, 2, -1, i);
-    EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite);
+    EvalFrame f = RenderSuiteFrame(ClutterScenario(library, suite.clutter_objects, seed), seed, suite, true);
     f.kind = "clutter";
     f.pose = "pile";
     f.index = i;
@@ -260,11 +301,13 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
   HistogramDetectorModel histograms;
   int frames = 0;
   const double t0 = WallSeconds();
+  const std::set<std::string>* only = options.only.empty() ? nullptr : &options.only;
   ForEachSuiteFrame(suite, FramePurpose::kTrain, options.frames_per_object, [&](const EvalFrame& f) {
     ++frames;
     TruthBoxDetector detector(f.instance_ids);
     for (std::size_t k = 0; k < f.targets.size(); ++k) {
       const EvalTarget& t = f.targets[k];
+      if (only && !only->count(t.name)) continue;
       std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
       const DetectResult det = detector.Detect(f.frame, t.name, rng);
       if (!det.detection) continue;
@@ -276,12 +319,22 @@ nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOp
     }
     if (options.progress && frames % 25 == 0)
       std::fprintf(stderr, "train-gmm: %d frames rendered (%.0f s)\n", frames, WallSeconds() - t0);
-  });
-  const GmmModelSet models = trainer.TrainAll();
+  }, only);
+  GmmModelSet models = trainer.TrainAll();
+  // Each model records the object it was trained on, so that another object of the same name
+  // is never served by it (pipeline/campaign/model_check.h).
+  for (const CandidateEntry& c : CandidateEntries(LoadScenario(suite.library)))
+    if (auto it = models.objects.find(c.object.name); it != models.objects.end()) it->second.appearance = c.object.appearance;
+  if (only)
+    for (const auto& name : *only)
+      if (!models.objects.count(name))
+        throw InputError(suite.file.string() + ": train-gmm: object '" + name +
+                         "' was never visible enough to be trained on (at least " +
+                         std::to_string(suite.min_visible_pixels) + " pixels)");
   const auto gmm_out = options.gmm_out.empty() ? suite.gmm_model : options.gmm_out;
   const auto hist_out = options.histogram_out.empty() ? suite.histogram_model : options.histogram_out;
-  if (!gmm_out.parent_path().empty()) std::filesystem::create_directories(gmm_out.parent_path());
-  if (!hist_out.parent_path().empty()) std::filesystem::create_directories(hist_out.parent_path());
+  if (!gmm_out.parent_path().empty()) CreateDirectories(gmm_out.parent_path());
+  if (!hist_out.parent_path().empty()) CreateDirectories(hist_out.parent_path());
   models.Save(gmm_out);
   histograms.Save(hist_out);
   nlohmann::json report = {{"suite", suite.name}, {"frames_rendered", frames},
@@ -307,16 +360,42 @@ std::string Slug(const std::string& s) {
 }  // namespace
 
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options) {
-  PB_CHECK(!options.use_gmm.empty(), "eval-perception: no variant to run");
+  PB_CHECK(!options.use_gmm.empty() || !options.planners.empty(), "eval-perception: no variant to run");
+  // The variants: the given planners, else gmm_handles with the GMM stage on and/or off.
+  std::vector<EvalPlanner> variants = options.planners;
   std::shared_ptr<const GmmModelSet> models;
-  if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
-    if (!std::filesystem::exists(suite.gmm_model))
-      throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
-                       suite.file.string() + " first");
-    models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+  std::shared_ptr<const HistogramDetectorModel> histograms;
+  if (variants.empty()) {
+    if (!options.model_dirs.empty()) {
+      // --models: the folders' models, the one trained on each object of the library serving it.
+      std::map<std::string, std::string> appearances;
+      for (const CandidateEntry& c : CandidateEntries(LoadScenario(suite.library)))
+        appearances[c.object.name] = c.object.appearance;
+      models = LoadGmmModels(options.model_dirs, appearances);
+      if (options.detector == "histogram") histograms = LoadHistogramModels(options.model_dirs);
+    } else if (std::find(options.use_gmm.begin(), options.use_gmm.end(), true) != options.use_gmm.end()) {
+      if (!std::filesystem::exists(suite.gmm_model))
+        throw InputError(suite.gmm_model.string() + ": no GMM model file; run pickbench train-gmm " +
+                         suite.file.string() + " first");
+      models = std::make_shared<const GmmModelSet>(GmmModelSet::Load(suite.gmm_model));
+    }
+    for (bool use_gmm : options.use_gmm)
+      variants.push_back({use_gmm ? "gmm_handles" : "gmm_handles_nogmm", [&, use_gmm](const EvalFrame& f) {
+                            GmmHandlesConfig cfg;
+                            cfg.detector = options.detector;
+                            cfg.detector_options.instance_ids = f.instance_ids;
+                            cfg.detector_options.histogram_model = suite.histogram_model;
+                            cfg.detector_options.histogram_models = histograms;
+                            cfg.use_gmm = use_gmm;
+                            cfg.gmm_model = suite.gmm_model;
+                            return std::unique_ptr<GraspPlanner>(
+                                std::make_unique<GmmHandlesPlanner>(cfg, use_gmm ? models : nullptr));
+                          }});
   }
-  std::vector<std::vector<PerceptionSample>> samples(options.use_gmm.size());
-  std::filesystem::create_directories(options.out_dir / "images");
+  std::vector<std::vector<PerceptionSample>> samples(variants.size());
+  std::vector<std::string> names(variants.size());
+  PrepareOutputFolder(options.out_dir, "--out");
+  CreateDirectories(options.out_dir / "images");
   const GripperSpec gripper;
   int frames = 0, images = 0;
   const double t0 = WallSeconds();
@@ -325,14 +404,9 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
     // Images: the first frames of each kind.
     const bool draw = f.kind == "single" ? images < options.images / 2
                                           : images < options.images;
-    for (std::size_t v = 0; v < options.use_gmm.size(); ++v) {
-      GmmHandlesConfig cfg;
-      cfg.detector = options.detector;
-      cfg.detector_options.instance_ids = f.instance_ids;
-      cfg.detector_options.histogram_model = suite.histogram_model;
-      cfg.use_gmm = options.use_gmm[v];
-      cfg.gmm_model = suite.gmm_model;
-      GmmHandlesPlanner planner(cfg, cfg.use_gmm ? models : nullptr);
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      const std::unique_ptr<GraspPlanner> planner = variants[v].make(f);
+      names[v] = planner->name();
       for (std::size_t k = 0; k < f.targets.size(); ++k) {
         const EvalTarget& t = f.targets[k];
         PerceptionSample s;
@@ -343,13 +417,25 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         s.true_shape = t.shape;
         std::mt19937_64 rng = DeriveRng(f.seed, RngStream::kDetector, k);
         const double p0 = WallSeconds();
-        const PlanResult r = planner.Plan(f.frame, t.name, gripper, rng);
+        PlanResult r;
+        try {
+          r = planner->Plan(f.frame, t.name, gripper, rng);
+        } catch (const PlannerError& e) {  // an external planner failed: this target, not the run
+          r.reason = std::string("planner_error: ") + e.what();
+        }
         s.total_seconds = WallSeconds() - p0;
         s.stage_seconds = r.stage_seconds;
         s.detected = r.target_detected;
         s.detected_shape = r.detected_shape;
         s.primitive_ok = r.detected_shape == t.shape;
         s.handles = static_cast<int>(r.handles.size());
+        for (const auto& o : f.truth)
+          if (o.name == t.name && !r.handles.empty())
+          {
+            const GraspHandle& h = r.handles.front();
+            const Eigen::Vector3d d = o.X_BO.translation() - h.position();
+            s.centroid_offset = (d - d.dot(h.approach()) * h.approach()).norm();
+          }
         if (r.handles.empty()) {
           s.reason = r.reason;
         } else if (auto bad = CheckHandleAgainstTruth(r.handles.front(), t.name, f.truth, gripper)) {
@@ -359,13 +445,35 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         }
         samples[v].push_back(s);
         if (draw && (f.kind == "single" || k < 2)) {
-          const auto& d = planner.last_debug();
           cv::Mat panel;
-          cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
-                                           DrawHandles(f.frame, d)}, panel);
+          if (const auto* gmm = dynamic_cast<const GmmHandlesPlanner*>(planner.get())) {
+            const auto& d = gmm->last_debug();
+            cv::hconcat(std::vector<cv::Mat>{DrawSegments(f.frame, d), DrawGmmMask(f.frame, d),
+                                             DrawHandles(f.frame, d)}, panel);
+          } else if (const auto* quad = dynamic_cast<const QuadricHandlesPlanner*>(planner.get())) {
+            panel = DrawQuadricHandles(f.frame, quad->last_debug(), r.handles);
+          } else if (const auto* anti = dynamic_cast<const AntipodalSegmentsPlanner*>(planner.get())) {
+            panel = DrawAntipodalSegments(f.frame, anti->last_debug(), r.handles);
+          } else {
+            RgbdFrame canvas = f.frame;
+            canvas.rgb = f.frame.rgb.clone();
+            // The refine stage's prompt segments, tinted.
+            if (const auto* ref = dynamic_cast<const RefinePlanner*>(planner.get()))
+              for (const auto& region : ref->last_debug().regions)
+                for (int idx : region.pixels) {
+                  cv::Vec3b& px = canvas.rgb.at<cv::Vec3b>(idx / canvas.rgb.cols, idx % canvas.rgb.cols);
+                  px = cv::Vec3b(static_cast<uchar>(0.5 * px[0] + 100), static_cast<uchar>(0.5 * px[1]),
+                                 static_cast<uchar>(0.5 * px[2] + 100));
+                }
+            for (int i = std::min<int>(5, static_cast<int>(r.handles.size())) - 1; i >= 0; --i)
+              canvas.rgb = DrawHandle(canvas, r.handles[static_cast<std::size_t>(i)], gripper,
+                                      i == 0 ? planner->name() : "",
+                                      i == 0 ? cv::Scalar(0, 255, 255) : cv::Scalar(0, 150, 150));
+            panel = canvas.rgb;
+          }
           const auto file = options.out_dir / "images" /
                             (f.kind + "_" + std::to_string(f.index) + "_" + Slug(t.name) + "_" +
-                             planner.name() + ".png");
+                             Slug(planner->name()) + ".png");
           WriteRgbPng(file, panel);
         }
       }
@@ -376,23 +484,26 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
                    f.kind.c_str(), f.pose.c_str(), f.targets.size(), WallSeconds() - t0);
   });
   std::vector<nlohmann::json> summaries;
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
-    summaries.push_back(SummarizePerception(samples[v], options.use_gmm[v] ? "gmm_handles" : "gmm_handles_nogmm"));
+  for (std::size_t v = 0; v < variants.size(); ++v)
+    summaries.push_back(SummarizePerception(samples[v], names[v].empty() ? variants[v].name : names[v]));
   nlohmann::json all = {{"suite", suite.name}, {"suite_file", suite.file.string()},
                         {"detector", options.detector}, {"noise", suite.noise},
                         {"frames", frames}, {"wall_s", WallSeconds() - t0},
                         {"variants", summaries}};
   nlohmann::json raw = nlohmann::json::array();
-  for (std::size_t v = 0; v < options.use_gmm.size(); ++v)
+  for (std::size_t v = 0; v < variants.size(); ++v)
     for (const auto& s : samples[v])
       raw.push_back({{"variant", summaries[v]["variant"]}, {"kind", s.kind}, {"pose", s.pose},
                      {"frame", s.frame}, {"object", s.object},
                      {"true_shape", ToString(s.true_shape)}, {"detected_shape", ToString(s.detected_shape)},
                      {"detected", s.detected}, {"P", s.primitive_ok}, {"H", s.handle_ok},
-                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3}});
+                     {"handles", s.handles}, {"reason", s.reason}, {"total_ms", s.total_seconds * 1e3},
+                     {"centroid_offset_mm", std::isfinite(s.centroid_offset) ? nlohmann::json(s.centroid_offset * 1e3)
+                                                                              : nlohmann::json()}});
   all["samples"] = raw;
-  std::ofstream(options.out_dir / "perception.json") << all.dump(2) << "\n";
-  std::ofstream md(options.out_dir / "perception.md");
+  // Checked writes: a full disk is an IoError naming the file and the errno, not a cut report.
+  WriteFile(options.out_dir / "perception.json", all.dump(2) + "\n");
+  std::ostringstream md;
   md << "# Perception evaluation: " << suite.name << "\n\n"
      << "Detector `" << options.detector << "`, depth noise `" << suite.noise << "`, " << frames
      << " frames (" << suite.single_poses << " poses per object alone, " << suite.clutter_frames
@@ -400,6 +511,7 @@ std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, con
         "valid against the truth (tool centre in the target, span below the opening, fingers "
         "clear of every object).\n\n"
      << PerceptionMarkdown(summaries);
+  WriteFile(options.out_dir / "perception.md", md.str());
   return summaries;
 }
 
@@ -469,6 +581,14 @@ nlohmann::json SummarizePerception(const std::vector<PerceptionSample>& samples,
           {"H", n ? static_cast<double>(h) / n : 0.0}};
     }
   }
+  // Distance of the target's centre from the best handle's approach axis, per kind.
+  for (const char* kind : {"single", "clutter"}) {
+    std::vector<double> d;
+    for (const auto& s : samples)
+      if (s.kind == kind && std::isfinite(s.centroid_offset)) d.push_back(s.centroid_offset * 1e3);
+    j["centroid_offset_mm"][kind] = {{"n", d.size()}, {"median", d.empty() ? 0.0 : Percentile(d, 50)},
+                                     {"p95", d.empty() ? 0.0 : Percentile(d, 95)}};
+  }
   // Latency per stage and in all.
   std::map<std::string, std::vector<double>> stage;
   std::vector<std::string> order;
@@ -526,6 +646,13 @@ std::string PerceptionMarkdown(const std::vector<nlohmann::json>& summaries) {
         md << " | " << pct(t[sh]["P"].get<double>()) << " | " << pct(t[sh]["H"].get<double>());
       md << " | " << t["box"]["n"].get<int>() << "/" << t["cylinder"]["n"].get<int>() << "/"
          << t["sphere"]["n"].get<int>() << " |\n";
+    }
+    if (s.contains("centroid_offset_mm")) {
+      md << "\nTarget's centre from the best handle's approach axis, mm (median / 95th percentile): single "
+         << s["centroid_offset_mm"]["single"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["single"]["p95"].get<double>() << ", clutter "
+         << s["centroid_offset_mm"]["clutter"]["median"].get<double>() << " / "
+         << s["centroid_offset_mm"]["clutter"]["p95"].get<double>() << "\n";
     }
     md << "\n### Latency per frame and target, ms\n\n| stage | median | 95th percentile |\n|---|---|---|\n";
     md << std::setprecision(2);

@@ -8,10 +8,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -62,6 +64,13 @@ struct PerceptionSuite {
 };
 
 PerceptionSuite LoadPerceptionSuite(const std::filesystem::path& file);
+// A perception suite for a scenario file itself (train-gmm SCENARIO, --train-missing): the
+// scenario is the library, its models go to gmm_model (default: models/<stem>_gmm.json beside
+// the scenario, where planner gmm_handles finds them), the other keys keep their defaults.
+PerceptionSuite PerceptionSuiteForScenario(const std::filesystem::path& scenario,
+                                           const std::filesystem::path& gmm_model = {});
+// Whether a file is a perception suite (a top-level `library:`) rather than a scenario.
+bool IsPerceptionSuiteFile(const std::filesystem::path& file);
 
 // Frames are drawn from disjoint seed streams for training and evaluation.
 enum class FramePurpose { kEvaluate = 0, kTrain = 1 };
@@ -88,8 +97,12 @@ struct EvalFrame {
 // they are not kept). Evaluation: single_poses frames per object, then clutter_frames.
 // Training: `frames_per_object` frames per object, half alone, half in clutter, counting
 // each visible object of a cluttered frame. Deterministic in the suite seed.
+// Every object the library scenario can show is rendered (its library draws' entries included,
+// drawn per frame); `only` restricts that to some of them. Training frames count meshes as
+// targets too (evaluation scores primitive shapes and leaves them out).
 void ForEachSuiteFrame(const PerceptionSuite& suite, FramePurpose purpose, int frames_per_object,
-                       const std::function<void(const EvalFrame&)>& visit);
+                       const std::function<void(const EvalFrame&)>& visit,
+                       const std::set<std::string>* only = nullptr);
 
 // Checks a grasp handle against the truth of the scene: the tool centre inside the target
 // (within `tolerance` of its surface), the target's span along the closing axis below the
@@ -112,6 +125,10 @@ struct PerceptionSample {
   bool handle_ok = false;     // H: the best handle is valid against the truth
   int handles = 0;
   std::string reason;         // no handle / invalid handle reason
+  // m, distance of the target's true centre from the best handle's approach axis (the line
+  // through the tool centre along z; NaN without a handle): how far off the centre the pads
+  // hold the object, what the refine stage's rescoring is about (gravity's lever arm).
+  double centroid_offset = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<std::string, double>> stage_seconds;
   double total_seconds = 0;
 };
@@ -132,18 +149,29 @@ struct TrainOptions {
   int frames_per_object = 150;
   std::filesystem::path gmm_out, histogram_out;  // empty: the suite's paths
   bool progress = false;                         // a line per 25 frames on stderr
+  std::set<std::string> only;                    // train these objects only (empty: all)
 };
 nlohmann::json TrainPerceptionModels(const PerceptionSuite& suite, const TrainOptions& options);
 
 // pickbench eval-perception: runs planner gmm_handles on every target of every evaluation
 // frame, with the GMM stage on and off (variants "gmm_handles", "gmm_handles_nogmm"), and
 // writes perception.json, perception.md and images of the first frames into out_dir.
+// Another planner to evaluate on the same frames: built once per frame (the frame's instance
+// ids are what the truth_box detector needs), named by the planner it makes.
+struct EvalPlanner {
+  std::string name;
+  std::function<std::unique_ptr<GraspPlanner>(const EvalFrame&)> make;
+};
+
 struct EvalOptions {
   std::string detector = "truth_box";
   std::vector<bool> use_gmm = {true, false};
+  // When not empty, these planners run instead of the use_gmm variants.
+  std::vector<EvalPlanner> planners;
   std::filesystem::path out_dir;
   int images = 6;          // frames whose segments / GMM / handles images are written
   bool progress = false;
+  std::vector<std::filesystem::path> model_dirs;  // --models: folders instead of the suite's model file
 };
 // Returns the summaries (one per variant).
 std::vector<nlohmann::json> EvaluatePerception(const PerceptionSuite& suite, const EvalOptions& options);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pipeline/campaign/backend.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/core/config.h"
 
 namespace pb {
@@ -29,16 +30,30 @@ CommandRunner AddPickCommand(CLI::App& app);
 CommandRunner AddRunCommands(CLI::App& app);        // run, merge, compare
 CommandRunner AddPerceptionCommands(CLI::App& app); // train-gmm, eval-perception
 CommandRunner AddPlannersCommand(CLI::App& app);    // planners
+CommandRunner AddValidateCommand(CLI::App& app);    // validate (tools/validate_command.cc)
+CommandRunner AddTrainAntipodalCommand(CLI::App& app);  // train-antipodal
+CommandRunner AddTwinCommand(CLI::App& app);        // twin
+CommandRunner AddCheckCommand(CLI::App& app);       // check (tools/check_command.cc)
+CommandRunner AddViewCommand(CLI::App& app);        // view (tools/view_command.cc)
 
 // --- shared by the commands ---
 
 // The backends this binary has, by name (--backend).
 std::vector<std::string> BackendNames();
+// What --backend real needs from the command line (the simulator ignores it).
+struct BackendChoice {
+  bool execute = false;       // --execute: move the real arm; otherwise a dry run
+  std::filesystem::path out;  // the results folder (a dry run writes its planned motions there)
+};
 // Throws InputError naming the known backends for an unknown name.
-std::shared_ptr<const Backend> MakeBackendByName(const std::string& name);
+std::shared_ptr<const Backend> MakeBackendByName(const std::string& name, const BackendChoice& choice = {});
 
 // The --cell option: a bare name is models/cells/NAME.yaml, else a path; empty stays empty.
 std::filesystem::path CellOption(const std::filesystem::path& cell);
+
+// --train-missing: trains the missing objects of each scenario (frames per object) into the folder
+// given, with the simulator (tools/model_training.cc).
+std::function<void(const std::vector<MissingModel>&, const std::filesystem::path&)> MakeModelTrainer(int frames);
 
 // "a,b,c" -> {"a", "b", "c"} (empty items dropped).
 std::vector<std::string> SplitComma(const std::string& text);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 
 #include "pipeline/campaign/records.h"
 #include "pipeline/campaign/trial.h"
@@ -20,7 +21,7 @@ namespace {
 
 struct PickOptions {
   std::filesystem::path scenario;
-  std::string seed;
+  std::optional<std::string> seed;  // not given: the scenario's ("" is an error)
   std::string planner = "oracle";
   std::string backend = "sim";
   std::filesystem::path cell;
@@ -28,7 +29,9 @@ struct PickOptions {
   std::filesystem::path box_file;
   std::string noise;
   int trials = 1;
+  bool execute = false;  // --backend real: move the arm (otherwise a dry run)
   std::filesystem::path out;
+  std::vector<std::filesystem::path> models;
   // PickConfig overrides, checked like the YAML keys they override.
   std::string grip_force, lift_height, hold_time, pregrasp_offset, speed_scale;
 };
@@ -54,15 +57,22 @@ int RunPick(const PickOptions& opt) {
   if (!opt.hold_time.empty()) OverrideConfig(pick, "--hold", "hold_time", opt.hold_time);
   if (!opt.pregrasp_offset.empty()) OverrideConfig(pick, "--pregrasp", "pregrasp_offset", opt.pregrasp_offset);
   if (!opt.speed_scale.empty()) OverrideConfig(pick, "--speed", "joint_speed_scale", opt.speed_scale);
-  const std::shared_ptr<const Backend> backend = MakeBackendByName(opt.backend);
+  if (opt.execute && opt.backend != "real") throw InputError("--execute: only --backend real moves a real arm");
+  const std::shared_ptr<const Backend> backend = MakeBackendByName(opt.backend, {opt.execute, opt.out});
+  const bool dry_run = opt.backend == "real" && !opt.execute;
   CheckPlannerName(opt.planner, backend->has_truth());
   CheckDetectorName(opt.detector, backend->has_truth());
   TrialConfig cfg = TrialConfigFor(sc);
   cfg.planner = opt.planner;
   cfg.detector = opt.detector;
   cfg.box_file = opt.box_file;
-  const std::uint64_t seed0 = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
-  CreateDirectories(opt.out);
+  cfg.model_dirs = ModelDirsFor(sc, {}, opt.models);
+  cfg.record = opt.trials == 1;
+  if (PlannerNeedsGmmModels(opt.planner))
+    if (const auto missing = FindMissingModels({sc}, {}, opt.models); !missing.empty())
+      throw InputError(DescribeMissingModels(missing, opt.planner));
+  const std::uint64_t seed0 = opt.seed ? ParseSeedOption("--seed", *opt.seed) : sc.seed;
+  PrepareOutputFolder(opt.out, "--out");
   std::unique_ptr<BackendInstance> instance = backend->Open(sc);
   int jsonl_fd = -1;
   const std::filesystem::path jsonl = opt.out / "trials.jsonl";
@@ -82,7 +92,7 @@ int RunPick(const PickOptions& opt) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(i);
     TrialResult r = RunTrial(*instance, sc, seed, cfg, i);
     r.backend = backend->name();
-    successes += r.outcome == "success";
+    successes += r.outcome == "success" || (dry_run && r.outcome == "dry_run");
     wall += r.total_wall_s;
     sim += r.sim_time_s;
     RecordContext ctx;
@@ -92,6 +102,8 @@ int RunPick(const PickOptions& opt) {
     ctx.versions = backend->Versions();
     if (opt.trials == 1) {
       WriteTrialImages(r, instance->cell().gripper, opt.out);
+      // trial_strip.jpg, trial_after.jpg and trial.view.json (pickbench view DIR).
+      WriteTrialRecordings(r, opt.out, "trial.jpg", ctx);
       WriteFile(opt.out / "trial.json", MakeTrialRecord(r, ctx).dump(2) + "\n", true);
     } else {
       if (r.outcome != "success") WriteTrialImages(r, instance->cell().gripper, opt.out / ("trial_" + std::to_string(i)));
@@ -100,6 +112,17 @@ int RunPick(const PickOptions& opt) {
     std::printf("trial %d seed %llu target %s (%s): %s%s%s\n", i, static_cast<unsigned long long>(seed),
                 r.target.c_str(), r.target_shape.c_str(), r.outcome.c_str(), r.message.empty() ? "" : " - ",
                 r.message.c_str());
+  }
+  if (dry_run) {
+    std::printf("dry run (no --execute): %d of %d trials planned and checked, nothing moved; planned motions in %s\n",
+                successes, opt.trials, (opt.out / "dry_run").string().c_str());
+    return successes == opt.trials ? kExitOk : kExitFailure;
+  }
+  if (opt.backend == "real") {
+    std::printf("%s / %s: %d of %d trials succeeded (%.1f %%); %.1f s wall per trial; records in %s\n",
+                sc.name.c_str(), opt.planner.c_str(), successes, opt.trials, 100.0 * successes / opt.trials,
+                wall / opt.trials, (opt.trials == 1 ? opt.out / "trial.json" : jsonl).string().c_str());
+    return successes == opt.trials ? kExitOk : kExitFailure;
   }
   std::printf("%s / %s: %d of %d trials succeeded (%.1f %%); %.2f s wall and %.1f s simulated per trial "
               "(%.1fx real time); records in %s\n",
@@ -117,7 +140,9 @@ CommandRunner AddPickCommand(CLI::App& app) {
   cmd->add_option("scenario", o->scenario, "scenario YAML file")->required();
   cmd->add_option("--seed", o->seed, "scene seed of the (first) trial (default: the scenario's)");
   cmd->add_option("--planner", o->planner, "grasp planner (pickbench planners lists them; default oracle)");
-  cmd->add_option("--backend", o->backend, "sim (default)");
+  cmd->add_option("--backend", o->backend, "sim (default) | real (the cell file's real: section)");
+  cmd->add_option("--models", o->models,
+                  "folders of trained models (*_gmm.json), searched before the scenario's own models/ and the shipped ones");
   cmd->add_option("--cell", o->cell, "cell file in place of the scenario's own (models/cells/NAME.yaml)");
   cmd->add_option("--detector", o->detector, "detector of gmm_handles: auto | truth_box | histogram | box_file");
   cmd->add_option("--box-file", o->box_file, "the boxes of detector box_file (JSON, see pipeline/perception/README.md)");
@@ -128,6 +153,7 @@ CommandRunner AddPickCommand(CLI::App& app) {
   cmd->add_option("--hold", o->hold_time, "s, hold time after the retreat (0-60)");
   cmd->add_option("--pregrasp", o->pregrasp_offset, "m, pre-grasp offset along the approach");
   cmd->add_option("--speed", o->speed_scale, "fraction of the UR10 joint speeds (0.01-1)");
+  cmd->add_flag("--execute", o->execute, "--backend real: move the arm and the gripper (without it: a dry run)");
   cmd->add_option("--out", o->out, "output directory")->required();
   return [cmd, o] { return cmd->parsed() ? RunPick(*o) : -1; };
 }

@@ -1,15 +1,16 @@
 // pickbench render: settle a scenario and write one RGB-D frame with its truth.
-#include <pcl/io/pcd_io.h>
-
 #include <cstdio>
+#include <optional>
 #include <opencv2/imgcodecs.hpp>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/camera_info.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/config.h"
 #include "pipeline/core/file_io.h"
 #include "pipeline/core/frame_preview.h"
 #include "pipeline/core/image_io.h"
+#include "pipeline/core/pcd_file.h"
 #include "pipeline/core/point_cloud.h"
 #include "pipeline/core/random.h"
 #include "sim/depth_noise.h"
@@ -25,23 +26,28 @@ namespace {
 
 struct RenderOptions {
   std::filesystem::path scenario;
-  std::string seed;    // empty: the scenario's seed
+  std::optional<std::string> seed;  // not given: the scenario's seed ("" is an error)
   std::string noise;   // empty: the scenario's camera.noise
   std::string camera = "wrist";
   std::filesystem::path cell;
   std::filesystem::path out;
 };
 
+// Through the checked writer: PCL's own writer maps the file, and a full disk is a SIGBUS.
 void WritePcd(const std::filesystem::path& file, const pcl::PointCloud<pcl::PointXYZRGB>& cloud) {
-  if (pcl::io::savePCDFileBinary(file.string(), cloud) != 0) throw IoError(file.string() + ": cannot write the cloud");
+  WritePcdBinary(file, cloud);
 }
 
 int RunRender(const RenderOptions& opt) {
+  PrepareOutputFolder(opt.out, "--out");
   Scenario sc = LoadScenario(opt.scenario, CellOption(opt.cell));
-  const std::uint64_t seed = opt.seed.empty() ? sc.seed : ParseSeedOption("--seed", opt.seed);
+  const std::uint64_t seed = opt.seed ? ParseSeedOption("--seed", *opt.seed) : sc.seed;
+  sc = ScenarioForSeed(sc, seed);  // the objects of this seed's scene (library draws)
   if (!opt.noise.empty()) OverrideConfig(sc.cell.camera, "--noise", "noise", opt.noise);
   const DepthNoiseProfile noise = ParseDepthNoiseProfile(sc.cell.camera.noise);
   auto scene = SimScene::Build(sc);
+  // A density gives the mass from the volume, known once the scene is built (truth.json's mass).
+  for (std::size_t i = 0; i < sc.objects.size(); ++i) sc.objects[i].mass = scene->objects()[i].mass;
   int camera_id = scene->wrist_camera_id();
   if (opt.camera == "fixed") {
     if (scene->fixed_camera_id() < 0)
@@ -67,7 +73,6 @@ int RunRender(const RenderOptions& opt) {
   ApplyDepthNoise(noise, DepthNoiseConfigFor(sc.cell.camera), frame.intrinsics, frame.rgb, frame.depth, noise_rng);
 
   const auto& out = opt.out;
-  CreateDirectories(out);
   WriteRgbPng(out / "rgb.png", frame.rgb);
   WriteDepthPng16(out / "depth.png", frame.depth);
   cv::Mat mask8;

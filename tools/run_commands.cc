@@ -1,12 +1,14 @@
 // pickbench run (a campaign), merge (shards into one result set) and compare (two result sets,
 // trial by trial).
 #include <cstdio>
+#include <optional>
 #include <fstream>
 #include <map>
 
 #include "pipeline/campaign/campaign.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 #include "pipeline/results/results.h"
 #include "tools/commands.h"
 
@@ -22,11 +24,17 @@ struct RunOptions {
   std::filesystem::path box_file;
   std::optional<int> trials;
   int jobs = 0;
-  std::string seed;
+  double trial_timeout = 0;
+  std::size_t worker_memory_mb = kDefaultWorkerMemoryMb;
+  std::optional<std::string> seed;  // not given: the suite's ("" is an error)
+  bool execute = false;  // --backend real: move the arm (otherwise a dry run)
   std::filesystem::path out = "out/run";
   bool resume = false;
   std::string shard;  // I/N
   std::optional<double> min_success;
+  std::vector<std::filesystem::path> models;
+  bool train_missing = false;
+  int train_frames = 40;
   std::string perturb;  // e.g. friction=0.2,mass=0.2
   int draws = 8;
 };
@@ -34,7 +42,7 @@ struct RunOptions {
 void PrintCases(const CampaignSummary& s, const std::filesystem::path& out) {
   SuccessThresholds t;
   if (std::filesystem::is_regular_file(out / "run.json")) {
-    const nlohmann::json j = nlohmann::json::parse(ReadInputFile(out / "run.json", "run.json"));
+    const nlohmann::json j = ParseJsonInput(ReadInputFile(out / "run.json", "run.json"), (out / "run.json").string());
     for (const auto& sc : j.at("scenarios"))
       if (!sc.at("min_success").is_null()) t.per_scenario[sc.at("name")] = sc.at("min_success").get<double>();
   }
@@ -74,7 +82,10 @@ void ParseShard(const std::string& shard, CampaignOptions& c) {
 int RunCampaignCommand(const RunOptions& opt) {
   if (opt.out.empty()) throw InputError("--out: an empty folder name");
   CampaignOptions c;
-  c.backend = MakeBackendByName(opt.backend);
+  if (opt.execute && opt.backend != "real") throw InputError("--execute: only --backend real moves a real arm");
+  c.backend = MakeBackendByName(opt.backend, {opt.execute, opt.out});
+  if (opt.jobs > c.backend->max_parallel())
+    std::fprintf(stderr, "--backend %s: one trial at a time (--jobs %d)\n", opt.backend.c_str(), c.backend->max_parallel());
   c.cell = CellOption(opt.cell);
   c.detector = opt.detector;
   c.box_file = opt.box_file;
@@ -82,10 +93,14 @@ int RunCampaignCommand(const RunOptions& opt) {
   c.planners = SplitComma(opt.planners);
   c.trials = opt.trials;
   c.jobs = opt.jobs;
-  if (!opt.seed.empty()) c.seed = ParseSeedOption("--seed", opt.seed);
+  c.trial_timeout = opt.trial_timeout;
+  c.worker_memory_mb = opt.worker_memory_mb;
+  if (opt.seed) c.seed = ParseSeedOption("--seed", *opt.seed);
   c.out = opt.out;
   c.resume = opt.resume;
   c.min_success = opt.min_success;
+  c.model_dirs = opt.models;
+  if (opt.train_missing) c.train_missing = MakeModelTrainer(opt.train_frames);
   c.progress = true;
   if (!opt.shard.empty()) ParseShard(opt.shard, c);
   if (!opt.perturb.empty()) c.perturb = ParsePerturbation(opt.perturb, opt.draws);
@@ -158,18 +173,33 @@ CommandRunner AddRunCommands(CLI::App& app) {
   CLI::App* r = app.add_subcommand("run", "run a campaign of seeded pick trials (no arguments: the default suite)");
   r->add_option("inputs", run->inputs, "suite or scenario YAML files (default: scenarios/default_suite.yaml)");
   r->add_option("--planner", run->planners, "planners, comma-separated (default: the suite's)");
-  r->add_option("--backend", run->backend, "sim (default)");
+  r->add_option("--backend", run->backend, "sim (default) | real (one trial at a time)");
+  r->add_flag("--execute", run->execute, "--backend real: move the arm and the gripper (without it: a dry run)");
   r->add_option("--cell", run->cell, "cell file for every scenario instead of its own (models/cells/NAME.yaml)");
   r->add_option("--detector", run->detector, "detector of gmm_handles: auto | truth_box | histogram | box_file");
   r->add_option("--box-file", run->box_file, "the boxes of detector box_file");
   r->add_option("--trials", run->trials, "trials per scenario and planner (default: the suite's)")
       ->check(CLI::Range(1, 1000000));
   r->add_option("--jobs", run->jobs, "worker processes (default: the number of cores)")->check(CLI::Range(1, 1024));
+  r->add_option("--trial-timeout", run->trial_timeout,
+                 "s of wall clock per trial (declutter: per round) before the watchdog kills its worker and "
+                 "records it as timeout (default: 2 x the scenario's simulated time budget, at least 60 s)")
+      ->check(CLI::Range(0.0, 1e6));
+  r->add_option("--worker-memory", run->worker_memory_mb,
+                 "MB each worker may allocate; a trial past it is recorded as error (default " +
+                     std::to_string(kDefaultWorkerMemoryMb) + ", 0: no limit)")
+      ->check(CLI::Range(static_cast<std::size_t>(0), static_cast<std::size_t>(1) << 20));
   r->add_option("--seed", run->seed, "base seed of the trial seeds (default: the suite's)");
   r->add_option("--out", run->out, "results folder (default: out/run)")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);  // tools/run passes a default
   r->add_flag("--resume", run->resume, "continue the interrupted run in --out");
   r->add_option("--shard", run->shard, "run only shard I of N of the trials, e.g. 1/2");
+  r->add_option("--models", run->models,
+                "folders of trained models (*_gmm.json), searched before each scenario's own models/ and the shipped ones");
+  r->add_flag("--train-missing", run->train_missing,
+              "train the GMM models a planner lacks for a target before the first trial (into OUT/models)");
+  r->add_option("--train-frames", run->train_frames, "--train-missing: frames per object (default 40; the paper: 150)")
+      ->check(CLI::Range(2, 1000));
   r->add_option("--min-success", run->min_success, "minimum success rate 0-1 for every scenario")
       ->check(CLI::Range(0.0, 1.0));
   r->add_option("--perturb", run->perturb,

@@ -22,9 +22,11 @@
 #include <vector>
 
 #include "pipeline/campaign/backend.h"
+#include "pipeline/campaign/model_check.h"
 #include "pipeline/campaign/perturbation.h"
 #include "pipeline/campaign/suite.h"
 #include "pipeline/campaign/trial.h"
+#include "pipeline/campaign/worker_guard.h"
 
 namespace pb {
 
@@ -47,6 +49,13 @@ struct CampaignOptions {
   std::optional<std::uint64_t> seed;    // base seed, overrides the first suite's (default 1)
   std::optional<double> min_success;    // 0-1, overrides every threshold of the suites
   int jobs = 0;                         // worker processes; 0: the number of cores
+  // s of wall clock a worker may spend on one task (a trial or a declutter round) before the
+  // watchdog kills it and records the task as `timeout`; 0: from each scenario's simulated time
+  // budget (pipeline/campaign/worker_guard.h).
+  double trial_timeout = 0;
+  // MB of memory (RLIMIT_DATA: heap and private mappings) each worker may allocate; past it an
+  // allocation fails and the task is recorded as `error` naming the limit. 0: no limit.
+  std::size_t worker_memory_mb = kDefaultWorkerMemoryMb;
   // Where the results go (trials.jsonl, trials/ images, run.json, summary.*, junit.xml,
   // report.html). Empty: nothing is written, the records are only returned.
   std::filesystem::path out;
@@ -62,7 +71,13 @@ struct CampaignOptions {
   // The detector of the detector-based planners and the model folders (PlannerContext).
   std::string detector = "auto";
   std::filesystem::path box_file;
+  // Folders searched for trained models before the scenario's own models/ and the shipped ones
+  // (pipeline/campaign/model_check.h).
   std::vector<std::filesystem::path> model_dirs;
+  // Trains GMM models of the objects given into the folder given (pickbench run --train-missing
+  // does it with the simulator), called before the first trial when a planner lacks a model for
+  // a target; empty: such objects are an InputError that names every one of them.
+  std::function<void(const std::vector<MissingModel>&, const std::filesystem::path&)> train_missing;
 };
 
 // Success of one planner in one scenario, for one true shape of the target or "all".

@@ -32,9 +32,14 @@ struct TrialResult {
   std::string message;
   std::string stop_cause = "none";  // why the motion that ended the cycle stopped (StopCause)
   std::vector<std::string> scored_by;  // the checks the backend's scorer used
+  // Each scorer's verdict by name when more than one looked at the pick (the real backend on
+  // the twin: "twin_physics" gives the outcome, "grip" and "place_empty" what the cell alone
+  // would have said); empty otherwise.
+  std::vector<std::pair<std::string, std::string>> verdicts;
   // What the scorer measured (the simulator: from the physics; absent checks stay 0 / false).
   double lift_height = 0;     // m, highest rise of the target while held between the pads
   double final_rise = 0;      // m, rise of the target at the end
+  double max_rise = 0;        // m, highest rise of the target at any moment (held or not: tipped, pushed)
   bool target_out_of_bin = false;
   bool held_at_end = false;
   std::vector<std::pair<std::string, double>> displacement;  // non-targets, m, end vs settled
@@ -46,6 +51,12 @@ struct TrialResult {
   double execution_sim_s = 0, execution_wall_s = 0, total_wall_s = 0, sim_time_s = 0;
   std::vector<std::pair<std::string, double>> stage_seconds;  // the planner's stages, wall s
   RgbdFrame frame;  // the captured frame (not in the JSON)
+  // Recorded where the backend can (the simulator, TrialConfig::record), none in the JSON: the
+  // grasp from a fixed camera (label, RGB tile), the frame after the lift (RGB) and the 3D view's
+  // data (sim/scene_view_data.h).
+  std::vector<std::pair<std::string, cv::Mat>> strip;
+  cv::Mat after_lift;
+  nlohmann::json view;
 
   nlohmann::json ToJson() const;
 };

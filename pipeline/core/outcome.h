@@ -14,10 +14,11 @@ struct OutcomeInfo {
   const char* meaning;
 };
 
-inline constexpr std::array<OutcomeInfo, 19> kOutcomeInfo = {{
+inline constexpr auto kOutcomeInfo = std::to_array<OutcomeInfo>({
     {"success", "the target rose at least scoring.min_lift, left the bin and was held between both pads after the hold"},
     {"no_detection", "the planner did not find the target in the frame"},
     {"no_grasp", "the planner found the target but returned no handle"},
+    {"planner_error", "the planner failed: an external planner timed out, crashed, or replied malformed or out-of-range output (the message is the planner's)"},
     {"too_small", "the target is too small or too low for the gripper: every grasp of it would put a pad into the bin floor, or it is thinner than the pads hold (the object's and the cell's finding, not the planner's)"},
     {"too_large", "the target is wider than the gripper opens in every direction (the object's finding, not the planner's)"},
     {"unreachable", "no handle had reachable, collision-free motions (IK, joint limits, clearance to the cell and to the observed scene)"},
@@ -34,7 +35,8 @@ inline constexpr std::array<OutcomeInfo, 19> kOutcomeInfo = {{
     {"unsettled", "the seeded scene did not come to rest before the pick (the record names the object)"},
     {"target_hidden", "the named target shows less than target.min_visible of its surface to the camera in the settled scene: the scenario's error, no pick was tried"},
     {"error", "the trial could not run: its worker died or an internal error (the message says why)"},
-}};
+    {"dry_run", "the real backend planned and checked every motion without moving (no --execute); not scored"},
+});
 
 // The outcome names alone, in the order above.
 inline constexpr std::array<const char*, kOutcomeInfo.size()> kOutcomes = [] {
@@ -45,8 +47,8 @@ inline constexpr std::array<const char*, kOutcomeInfo.size()> kOutcomes = [] {
 
 // Declutter picks with these outcomes found no grasp to execute: they end the round (VGN's
 // "no grasp found") and are not grasp attempts.
-inline constexpr std::array<const char*, 7> kNoAttemptOutcomes = {
-    "no_detection", "no_grasp", "too_small", "too_large", "unreachable", "target_hidden", "error"};
+inline constexpr std::array<const char*, 8> kNoAttemptOutcomes = {
+    "no_detection", "no_grasp", "planner_error", "too_small", "too_large", "unreachable", "target_hidden", "error"};
 
 inline bool IsOutcome(std::string_view name) {
   for (const auto& o : kOutcomeInfo)

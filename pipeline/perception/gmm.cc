@@ -12,6 +12,8 @@
 #include <opencv2/ml.hpp>
 
 #include "pipeline/core/check.h"
+#include "pipeline/core/file_io.h"
+#include "pipeline/core/json_input.h"
 
 namespace pb {
 namespace {
@@ -398,20 +400,18 @@ void GmmModelSet::Save(const std::filesystem::path& path) const {
                   {"background_fit", FitToJson(m.background_fit)},
                   {"target", MixtureToJson(m.target)},
                   {"background", MixtureToJson(m.background)}};
+    if (!m.appearance.empty()) objs[name]["appearance"] = json::parse(m.appearance);
   }
   j["objects"] = objs;
-  std::ofstream out(path);
-  if (!out) throw InputError(path.string() + ": cannot write the gmm model file");
-  out << j.dump(1) << "\n";
-  if (!out) throw InputError(path.string() + ": writing the gmm model file failed");
+  WriteFileAtomically(path, j.dump(1) + "\n");  // checked: IoError naming the path and the errno
 }
 
 GmmModelSet GmmModelSet::Load(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open the gmm model file");
+  // A regular file within the size limit (a FIFO or /dev/zero is refused at once).
+  const std::string text = ReadInputFile(path, "gmm model file");
   json j;
   try {
-    j = json::parse(in);
+    j = ParseJsonInput(text, path.string());
   } catch (const json::parse_error& e) {
     throw InputError(path.string() + ": not valid JSON: " + e.what());
   }
@@ -447,6 +447,10 @@ GmmModelSet GmmModelSet::Load(const std::filesystem::path& path) {
       m.target_pixels = static_cast<long long>(rd.NumberAt(o, key, "target_pixels"));
     if (o.contains("background_pixels"))
       m.background_pixels = static_cast<long long>(rd.NumberAt(o, key, "background_pixels"));
+    if (o.contains("appearance")) {
+      if (!o["appearance"].is_object()) rd.Fail(key + ".appearance", "expected an object");
+      m.appearance = o["appearance"].dump();
+    }
     m.target = rd.Mixture(rd.Member(o, key, "target"), key + ".target");
     m.background = rd.Mixture(rd.Member(o, key, "background"), key + ".background");
     m.target_fit.components = m.target.size();

@@ -11,7 +11,9 @@
 
 #include "pipeline/core/config.h"
 #include "pipeline/pick/pick_config.h"
+#include "pipeline/pick/validation_config.h"
 #include "pipeline/robot/cell.h"
+#include "pipeline/robot/real_config.h"
 
 namespace pb {
 
@@ -24,6 +26,8 @@ struct CellConfig {
   GripperConfig gripper;
   PickConfig pick;
   SafetyConfig safety;
+  RealConfig real;  // the real cell's connections (--backend real); no defaults for addresses
+  ValidationConfig validation;  // what `pickbench validate` checks (pick/validation_config.h)
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -36,6 +40,8 @@ struct CellConfig {
     v("gripper", gripper);
     v("pick", pick);
     v("safety", safety);
+    v("real", real);
+    v("validation", validation);
   }
 };
 
