@@ -3,17 +3,27 @@
 // objects, simulated picks on a coarser subset, the safety envelope of the planned motions,
 // the calibration check against recorded frames, the suite's success minimums, and the
 // go/no-go table. Exit 0 go, 1 no-go, 2 bad input.
+#include <fcntl.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <map>
+#include <thread>
 
 #include "pipeline/campaign/campaign.h"
 #include "pipeline/core/camera_info.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/file_io.h"
 #include "pipeline/core/image_io.h"
+#include "pipeline/perception/planner_registry.h"
 #include "pipeline/validation/validation.h"
 #include "sim/validation_sim.h"
 #include "tools/commands.h"
@@ -29,6 +39,7 @@ struct ValidateOptions {
   int jobs = 2;
   std::string sim_stride;
   std::string suite_trials;
+  std::optional<int> twin_trials;
 };
 
 double Now() {
@@ -65,6 +76,107 @@ cv::Mat ResidualImage(const cv::Mat& recorded, const CameraIntrinsics& K, const 
   cv::putText(img, "|recorded - rendered|: white 0, red >= 30 mm; blue: no board, purple: no reading", cv::Point(6, 16),
               cv::FONT_HERSHEY_SIMPLEX, 0.38, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   return img;
+}
+
+// `pickbench twin SCENARIO --cell CELL` of this very binary as a child process on free ports of
+// 127.0.0.1, as a user starts it (README "The real cell, and its loopback twin"): it writes the
+// cell file its clients use (the cell plus a real: section naming its servers); stopped by its
+// process id (SIGTERM, then SIGKILL after 20 s).
+class TwinProcess {
+ public:
+  TwinProcess(const std::filesystem::path& scenario, const std::filesystem::path& cell, const std::filesystem::path& dir)
+      : log_(dir / "twin.log"), client_cell_(dir / "cell.yaml") {
+    CreateDirectories(dir);
+    std::error_code ec;
+    const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (ec) throw IoError("/proc/self/exe: " + ec.message() + " (the twin is this binary's `twin` command)");
+    const std::vector<std::string> argv = {self.string(), "twin", scenario.string(), "--cell", cell.string(),
+                                           "--ports", "0", "--camera", "frames", "--write-cell", client_cell_.string(),
+                                           "--camera-dir", (dir / "camera").string(), "--out", (dir / "twin").string()};
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+    const int rc = posix_spawn(&pid_, self.c_str(), &fa, nullptr, args.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) {
+      pid_ = -1;
+      throw IoError(self.string() + " twin: cannot start it: " + std::strerror(rc));
+    }
+  }
+  ~TwinProcess() { Stop(); }
+  TwinProcess(const TwinProcess&) = delete;
+  TwinProcess& operator=(const TwinProcess&) = delete;
+
+  // Waits for the twin's "ready" line; false (with the log's tail in `why`) when it ended first
+  // or did not get ready within timeout_s.
+  bool WaitReady(double timeout_s, std::string& why) {
+    const double t0 = Now();
+    while (Now() - t0 < timeout_s) {
+      if (Log().find(" ready on ") != std::string::npos && std::filesystem::exists(client_cell_)) return true;
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        why = "the twin ended before it was ready: " + Tail();
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    why = "the twin was not ready within " + std::to_string(static_cast<int>(timeout_s)) + " s: " + Tail();
+    return false;
+  }
+  // SIGTERM and wait (SIGKILL after 20 s); the twin's exit code, -1 when killed or not running.
+  int Stop() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    const double t0 = Now();
+    while (::waitpid(pid_, &status, WNOHANG) == 0) {
+      if (Now() - t0 > 20) {
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, &status, 0);
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  const std::filesystem::path& client_cell() const { return client_cell_; }
+  std::string Tail() const {
+    const std::string log = Log();
+    return log.size() > 600 ? "..." + log.substr(log.size() - 600) : log;
+  }
+
+ private:
+  std::string Log() const {
+    std::error_code ec;
+    if (!std::filesystem::exists(log_, ec)) return "";
+    return ReadInputFile(log_, "twin log");
+  }
+  std::filesystem::path log_, client_cell_;
+  pid_t pid_ = -1;
+};
+
+// Outcomes of the same (planner, scenario, seed) in two campaigns: "agree on K of N seeds".
+std::string Agreement(const CampaignSummary& a, const CampaignSummary& b, const std::string& planner,
+                      const std::string& scenario) {
+  std::map<std::uint64_t, std::string> first;
+  for (const auto& r : a.records)
+    if (r.value("planner", "") == planner && r.value("scenario", "") == scenario)
+      first[r.value("seed", std::uint64_t{0})] = r.value("outcome", "");
+  int n = 0, agree = 0;
+  for (const auto& r : b.records)
+    if (r.value("planner", "") == planner && r.value("scenario", "") == scenario) {
+      const auto it = first.find(r.value("seed", std::uint64_t{0}));
+      if (it == first.end()) continue;
+      ++n;
+      agree += it->second == r.value("outcome", "");
+    }
+  return "outcomes agree with the in-process ones on " + std::to_string(agree) + " of " + std::to_string(n) + " seeds";
 }
 
 void WritePng(const std::filesystem::path& file, const cv::Mat& bgr) {
@@ -120,34 +232,84 @@ int RunValidate(const ValidateOptions& opt) {
                              s.message, s.scenario});
   stage("simulated picks", ts);
 
-  // 3. Pipeline thresholds: the suite in process and, where this binary has it, the twin.
+  // 3. Pipeline thresholds: the suite in process and through the loopback twin's network path
+  // (`pickbench twin` per scenario, the real backend against it with --execute), as a user
+  // reaches the twin.
   ts = Now();
   if (suite.empty()) {
     res.suite_note = "no suite given and the cell names none (validation.suite)";
   } else {
     const Suite s = LoadSuite(suite);
-    std::vector<std::string> backends = {"sim"};
-    const std::vector<std::string> names = BackendNames();
-    if (std::find(names.begin(), names.end(), "twin") != names.end()) backends.push_back("twin");
-    res.suite_note = "suite " + suite.string() + " on " + std::to_string(backends.size()) + " backend(s)" +
-                     (backends.size() == 1 ? " (this build has no twin backend: the network path was not run)" : "");
-    for (const std::string& b : backends) {
-      CampaignOptions co;
-      co.backend = MakeBackendByName(b);
-      co.inputs = {suite};
-      co.cell = res.cell_file;
-      co.jobs = b == "sim" ? opt.jobs : 1;
-      if (!opt.suite_trials.empty()) co.trials = std::stoi(opt.suite_trials);
-      co.out = opt.out / ("suite_" + b);
-      if (std::filesystem::exists(co.out)) std::filesystem::remove_all(co.out);
-      co.write_images = false;
-      const CampaignSummary sum = RunCampaign(co);
-      for (const SuiteEntry& e : s.scenarios) {
-        const std::string name = LoadScenarioForRun(e.file, res.cell_file).name;
+    CampaignOptions co;
+    co.backend = MakeBackendByName("sim");
+    co.inputs = {suite};
+    co.cell = res.cell_file;
+    co.jobs = opt.jobs;
+    if (!opt.suite_trials.empty()) co.trials = std::stoi(opt.suite_trials);
+    co.out = opt.out / "suite_sim";
+    if (std::filesystem::exists(co.out)) std::filesystem::remove_all(co.out);
+    co.write_images = false;
+    const CampaignSummary sum = RunCampaign(co);
+    std::vector<std::string> names;
+    for (const SuiteEntry& e : s.scenarios) {
+      const std::string name = LoadScenarioForRun(e.file, res.cell_file).name;
+      names.push_back(name);
+      const double min = e.min_success ? *e.min_success : s.min_success.value_or(0.0);
+      for (const std::string& planner : s.planners) {
+        const SuccessCell& c = sum.Cell(planner, name);
+        res.suite.push_back({"sim", planner, name, c.successes, c.trials, c.rate, min, c.rate >= min - 1e-12, ""});
+      }
+    }
+    res.suite_note = "suite " + suite.string() + " in process (--backend sim, " + std::to_string(opt.jobs) + " job(s))";
+    // The network path: planners that need the truth cannot run on it (the real cell has none).
+    std::vector<std::string> twin_planners, truth_planners;
+    for (const std::string& p : s.planners) {
+      try {
+        CheckPlannerName(p, false);
+        twin_planners.push_back(p);
+      } catch (const InputError&) {
+        truth_planners.push_back(p);
+      }
+    }
+    std::string skipped;
+    for (const auto& p : truth_planners) skipped += (skipped.empty() ? "" : ", ") + p;
+    if (!skipped.empty()) skipped = "; " + skipped + " not through the twin (needs the truth, which the network path has not)";
+    const int twin_trials = opt.twin_trials.value_or(-1);
+    if (twin_trials == 0 || twin_planners.empty()) {
+      res.twin_status = "not run";
+      res.twin_note = twin_trials == 0 ? "--twin-trials 0" : "every planner of the suite needs the truth" + skipped;
+    } else {
+      res.twin_note = "through `pickbench twin` (--backend real --execute, one trial at a time)" + skipped;
+      for (std::size_t i = 0; i < s.scenarios.size(); ++i) {
+        const SuiteEntry& e = s.scenarios[i];
+        const std::filesystem::path dir = opt.out / "suite_twin" / names[i];
+        if (std::filesystem::exists(dir)) std::filesystem::remove_all(dir);
+        TwinProcess twin(e.file, res.cell_file, dir);
+        std::string why;
+        if (!twin.WaitReady(180, why)) {
+          res.twin_status = "fail";
+          res.twin_note = names[i] + ": " + why;
+          break;
+        }
+        CampaignOptions tc;
+        tc.out = dir / "run";
+        tc.backend = MakeBackendByName("real", {true, tc.out});
+        tc.inputs = {e.file};
+        tc.cell = twin.client_cell();
+        tc.planners = twin_planners;
+        tc.seed = s.seed;
+        // The same seeds as in process (TrialSeed of the base seed, the scenario and the trial).
+        const int in_process = co.trials ? *co.trials : e.trials.value_or(s.trials);
+        tc.trials = twin_trials > 0 ? std::min(twin_trials, in_process) : in_process;
+        tc.jobs = 1;
+        tc.write_images = false;
+        const CampaignSummary ts_sum = RunCampaign(tc);
+        twin.Stop();
         const double min = e.min_success ? *e.min_success : s.min_success.value_or(0.0);
-        for (const std::string& planner : s.planners) {
-          const SuccessCell& c = sum.Cell(planner, name);
-          res.suite.push_back({b, planner, name, c.successes, c.trials, c.rate, min, c.rate >= min - 1e-12});
+        for (const std::string& planner : twin_planners) {
+          const SuccessCell& c = ts_sum.Cell(planner, names[i]);
+          res.suite.push_back({"twin", planner, names[i], c.successes, c.trials, c.rate, min, c.rate >= min - 1e-12,
+                               Agreement(sum, ts_sum, planner, names[i])});
         }
       }
     }
@@ -218,6 +380,9 @@ CommandRunner AddValidateCommand(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "threads for the maps and worker processes for the picks (default 2)")->check(CLI::Range(1, 64));
   cmd->add_option("--sim-stride", o->sim_stride, "simulated pick at every N-th grid point (0: none; default: the cell's)");
   cmd->add_option("--suite-trials", o->suite_trials, "trials per scenario of the suite (default: the suite's)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--twin-trials", o->twin_trials, "trials per scenario and planner of the suite through the loopback twin "
+                                                  "(default: as many as in process; 0: not through the twin)")
+      ->check(CLI::Range(0, 100000));
   cmd->add_option("--out", o->out, "output directory")->required();
   return [cmd, o] { return cmd->parsed() ? RunValidate(*o) : -1; };
 }

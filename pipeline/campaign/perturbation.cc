@@ -3,6 +3,7 @@
 #include <random>
 #include <sstream>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/core/check.h"
 #include "pipeline/core/random.h"
 
@@ -27,7 +28,10 @@ PerturbationConfig ParsePerturbation(const std::string& text, int draws) {
 
 Scenario PerturbScenario(const Scenario& nominal, const PerturbationConfig& c, std::uint64_t seed, int draw) {
   PB_CHECK(draw >= 1, "draw " << draw);
-  Scenario s = nominal;
+  // The scene's library draws first (as the trial would draw them for this seed), so that the
+  // perturbation reaches drawn objects too; the result lists them as plain objects below, so
+  // that the trial and the backend do not draw them again.
+  Scenario s = ScenarioForSeed(nominal, seed);
   std::mt19937_64 rng = DeriveRng(seed, RngStream::kPerturbation, static_cast<std::uint64_t>(draw));
   auto factor = [&](double half) { return 1.0 + std::uniform_real_distribution<double>(-half, half)(rng); };
   auto offset = [&](double half) { return std::uniform_real_distribution<double>(-half, half)(rng); };
@@ -48,6 +52,10 @@ Scenario PerturbScenario(const Scenario& nominal, const PerturbationConfig& c, s
   s.cell.camera.mount.xyz += dt;
   s.cell.camera.mount.rpy += da;
   s.cell.camera.noise_scale *= std::max(0.0, factor(c.noise));
+  if (s.object_list.HasDraws()) {
+    s.object_list.items.clear();
+    for (const ObjectConfig& o : s.objects) s.object_list.items.push_back({o, std::nullopt});
+  }
   return s;
 }
 

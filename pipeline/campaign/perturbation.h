@@ -45,7 +45,9 @@ struct PerturbationConfig {
 PerturbationConfig ParsePerturbation(const std::string& text, int draws);
 
 // Draw `draw` (1-based) of the scenario for the trial with `seed`: a function of (seed, draw)
-// only, so every planner sees the same perturbed scenes.
+// only, so every planner sees the same perturbed scenes. Objects drawn from a library are
+// drawn for `seed` first (ScenarioForSeed) and perturbed with the others; the result holds
+// them as plain objects (no draws left), so that the trial uses exactly these.
 Scenario PerturbScenario(const Scenario& nominal, const PerturbationConfig& config, std::uint64_t seed, int draw);
 
 // The record fields of a trial's perturbed draws: {"draws", "successes", "success_fraction",

@@ -134,7 +134,9 @@ std::vector<GoRow> MakeGoTable(const ValidationResult& r, const CellConfig& cell
   for (const auto& s : r.suite)
     row("suite " + s.backend + ": " + s.planner + " / " + s.scenario,
         std::to_string(s.successes) + " / " + std::to_string(s.trials) + " (" + Pct(s.rate) + ")", ">= " + Pct(s.min_success),
-        s.passed);
+        s.passed, s.note);
+  if (!r.suite.empty() && !r.twin_status.empty())
+    t.push_back({"suite twin: the network path", "-", "the suite's min_success", r.twin_status, r.twin_note});
   return t;
 }
 
@@ -286,10 +288,12 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
   md << "\n## Pipeline thresholds\n\n";
   if (r.suite.empty()) md << "Not run: " << r.suite_note << "\n";
   else {
-    md << r.suite_note << "\n\n| backend | planner | scenario | successes | rate | min_success | result |\n|---|---|---|---|---|---|---|\n";
+    md << r.suite_note << "\n\n";
+    if (!r.twin_note.empty()) md << "Twin (the network path)" << (r.twin_status.empty() ? "" : ", " + r.twin_status) << ": " << r.twin_note << "\n\n";
+    md << "| backend | planner | scenario | successes | rate | min_success | result | note |\n|---|---|---|---|---|---|---|---|\n";
     for (const auto& s : r.suite)
       md << "| " << s.backend << " | " << s.planner << " | " << s.scenario << " | " << s.successes << " / " << s.trials << " | "
-         << Pct(s.rate) << " | " << Pct(s.min_success) << " | " << (s.passed ? "pass" : "fail") << " |\n";
+         << Pct(s.rate) << " | " << Pct(s.min_success) << " | " << (s.passed ? "pass" : "fail") << " | " << s.note << " |\n";
   }
   WriteFile(out / "report.md", md.str(), true);
 
@@ -340,11 +344,14 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
     if (!c.residual_png.empty()) h << embed(c.residual_png);
   }
   h << "<h2>Pipeline thresholds</h2><p>" << HtmlEscape(r.suite_note) << "</p>";
+  if (!r.twin_note.empty())
+    h << "<p>Twin (the network path)" << (r.twin_status.empty() ? "" : ", " + r.twin_status) << ": " << HtmlEscape(r.twin_note) << "</p>";
   if (!r.suite.empty()) {
-    h << "<table><tr><th>backend</th><th>planner</th><th>scenario</th><th>successes</th><th>min_success</th><th>result</th></tr>";
+    h << "<table><tr><th>backend</th><th>planner</th><th>scenario</th><th>successes</th><th>min_success</th><th>result</th><th>note</th></tr>";
     for (const auto& s : r.suite)
       h << "<tr class=\"" << (s.passed ? "pass" : "fail") << "\"><td>" << s.backend << "</td><td>" << s.planner << "</td><td>" << s.scenario
-        << "</td><td>" << s.successes << " / " << s.trials << "</td><td>" << Pct(s.min_success) << "</td><td>" << (s.passed ? "pass" : "fail") << "</td></tr>";
+        << "</td><td>" << s.successes << " / " << s.trials << "</td><td>" << Pct(s.min_success) << "</td><td>" << (s.passed ? "pass" : "fail")
+        << "</td><td>" << HtmlEscape(s.note) << "</td></tr>";
     h << "</table>";
   }
   h << "</body></html>\n";
@@ -369,6 +376,11 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
     j["calibration"].push_back({{"frame", c.frame.string()}, {"median_abs", c.check.median_abs}, {"median_abs_after", c.check.median_abs_after},
                                 {"translation_error", c.check.translation_error}, {"rotation_error", c.check.rotation_error},
                                 {"correction_xyz", {c.check.X_CC.translation().x(), c.check.X_CC.translation().y(), c.check.X_CC.translation().z()}}});
+  for (const auto& s : r.suite)
+    j["suite"].push_back({{"backend", s.backend}, {"planner", s.planner}, {"scenario", s.scenario}, {"successes", s.successes},
+                          {"trials", s.trials}, {"min_success", s.min_success}, {"passed", s.passed}, {"note", s.note}});
+  j["twin"] = {{"status", !r.twin_status.empty() ? r.twin_status : r.twin_note.empty() ? "not run" : "ran"}, {"note", r.twin_note}};
+  for (const auto& [stage, wall] : r.stage_wall_s) j["stage_wall_s"][stage] = wall;
   WriteFile(out / "report.json", j.dump(2) + "\n", true);
 }
 

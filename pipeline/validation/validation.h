@@ -37,6 +37,7 @@ struct SuiteRow {
   int successes = 0, trials = 0;
   double rate = 0, min_success = 0;
   bool passed = false;
+  std::string note;  // the twin's: agreement with the in-process outcomes, seed by seed
 };
 
 // One line of the go/no-go table.
@@ -57,6 +58,8 @@ struct ValidationResult {
   std::vector<CalibrationRow> calibration;
   std::string suite_note;                // why the suite did not run, or what ran
   std::vector<SuiteRow> suite;
+  std::string twin_status;               // "" (ran, rows in `suite`), "not run" or "fail" (did not start)
+  std::string twin_note;                 // how the network path ran, or why not
   std::vector<GoRow> table;
   double wall_s = 0;
   std::vector<std::pair<std::string, double>> stage_wall_s;

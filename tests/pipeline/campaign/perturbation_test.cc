@@ -2,6 +2,7 @@
 // within their half-widths, and summarised as robust success beside the nominal one.
 #include <gtest/gtest.h>
 
+#include "pipeline/campaign/object_library.h"
 #include "pipeline/campaign/perturbation.h"
 #include "pipeline/campaign/records.h"
 #include "pipeline/core/check.h"
@@ -52,6 +53,37 @@ TEST(Perturbation, DrawsAreSeededAndWithinTheirHalfWidths) {
   const PerturbationConfig no_friction = ParsePerturbation("mass=0.3,size=0.05,mount=0.01,mount_angle=0.02,noise=0.3", 4);
   EXPECT_EQ(PerturbScenario(s, no_friction, 11, 1).objects[2].mass, a.objects[2].mass);
   EXPECT_EQ(PerturbScenario(s, no_friction, 11, 1).objects[2].friction_scale, 1.0);
+}
+
+// Objects drawn from a library are perturbed too: the trial (RunTrial) resolves the scene's
+// objects with ScenarioForSeed, which must not draw the perturbed objects again.
+TEST(Perturbation, ReachesObjectsDrawnFromALibrary) {
+  const Scenario s = LoadScenario(testing::RepoPath("scenarios/duck_and_household.yaml"));
+  ASSERT_TRUE(s.object_list.HasDraws());
+  const PerturbationConfig c = ParsePerturbation("mass=0.3,size=0.05", 2);
+  for (const std::uint64_t seed : {11u, 12u}) {
+    const std::vector<ObjectConfig> nominal = ScenarioForSeed(s, seed).objects;
+    const Scenario p = PerturbScenario(s, c, seed, 1);
+    EXPECT_FALSE(p.object_list.HasDraws());
+    const std::vector<ObjectConfig> trial = ScenarioForSeed(p, seed).objects;  // as RunTrial sees them
+    ASSERT_EQ(trial.size(), nominal.size());
+    ASSERT_GE(nominal.size(), 5u);  // the duck and 4-6 household objects
+    int changed = 0;
+    for (std::size_t i = 0; i < nominal.size(); ++i) {
+      EXPECT_EQ(trial[i].name, nominal[i].name);
+      EXPECT_LE(std::abs(trial[i].mass / nominal[i].mass - 1), 0.3 + 1e-12);
+      changed += trial[i].mass != nominal[i].mass;
+      EXPECT_NE(ObjectAppearance(trial[i]), ObjectAppearance(nominal[i])) << trial[i].name;  // the size too
+    }
+    EXPECT_EQ(changed, static_cast<int>(nominal.size()));
+    // Deterministic: the same (seed, draw) gives the same perturbed draws, bit for bit.
+    const std::vector<ObjectConfig> again = ScenarioForSeed(PerturbScenario(s, c, seed, 1), seed).objects;
+    for (std::size_t i = 0; i < trial.size(); ++i) {
+      EXPECT_EQ(again[i].mass, trial[i].mass);
+      EXPECT_EQ(again[i].size, trial[i].size);
+      EXPECT_EQ(again[i].radius, trial[i].radius);
+    }
+  }
 }
 
 TEST(Perturbation, TheSummaryShowsRobustSuccessAndFragileGrasps) {
