@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -41,6 +42,17 @@ struct ValidateOptions {
   std::string suite_trials;
   std::optional<int> twin_trials;
 };
+
+// CPU seconds (user + system) of this process and its waited-for children (the campaign's workers).
+double CpuNow() {
+  double t = 0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage u{};
+    getrusage(who, &u);
+    t += u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  }
+  return t;
+}
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -186,7 +198,7 @@ void WritePng(const std::filesystem::path& file, const cv::Mat& bgr) {
 }
 
 int RunValidate(const ValidateOptions& opt) {
-  const double t0 = Now();
+  const double t0 = Now(), c0 = CpuNow();
   ValidationResult res;
   res.cell_file = ResolveCellPath(opt.cell);
   CellConfig cell = LoadCell(res.cell_file);
@@ -201,7 +213,13 @@ int RunValidate(const ValidateOptions& opt) {
   std::vector<std::filesystem::path> frames;
   if (!opt.frames.empty()) frames = FrameFolders(opt.frames);
   CreateDirectories(opt.out);
-  auto stage = [&](const char* name, double since) { res.stage_wall_s.push_back({name, Now() - since}); };
+  double cpu_since = CpuNow();
+  auto stage = [&](const char* name, double since) {
+    res.stage_wall_s.push_back({name, Now() - since});
+    const double c = CpuNow();
+    res.stage_cpu_s.push_back({name, c - cpu_since});
+    cpu_since = c;
+  };
 
   // 1. Reachability maps.
   double ts = Now();
@@ -358,12 +376,13 @@ int RunValidate(const ValidateOptions& opt) {
     res.map_pngs.push_back(png);
   }
   res.wall_s = Now() - t0;
+  res.cpu_s = CpuNow() - c0;
   res.table = MakeGoTable(res, cell);
   WriteValidationReport(res, cell, opt.out);
   for (const auto& g : res.table)
     std::printf("%-4s %s: %s (threshold %s)%s%s\n", g.status == "pass" ? "ok" : g.status == "fail" ? "FAIL" : "--",
                 g.check.c_str(), g.figure.c_str(), g.threshold.c_str(), g.note.empty() ? "" : "; ", g.note.c_str());
-  std::printf("%s: %s in %.1f s; report %s\n", res.cell_name.c_str(), res.Go() ? "GO" : "NO-GO", res.wall_s,
+  std::printf("%s: %s in %.1f s wall, %.1f s CPU; report %s\n", res.cell_name.c_str(), res.Go() ? "GO" : "NO-GO", res.wall_s, res.cpu_s,
               (opt.out / "report.html").string().c_str());
   return res.Go() ? kExitOk : kExitFailure;
 }

@@ -55,6 +55,16 @@ bool ValidationResult::Go() const {
   return std::none_of(table.begin(), table.end(), [](const GoRow& r) { return r.status == "fail"; });
 }
 
+// "Wall time W s, CPU C s (maps w s / c s CPU, ...)".
+std::string TimeLine(const ValidationResult& r) {
+  std::string s = "Wall time " + Fmt("%.1f s", r.wall_s) + ", CPU " + Fmt("%.1f s", r.cpu_s) + " (user + system, worker processes included; ";
+  for (std::size_t i = 0; i < r.stage_wall_s.size(); ++i) {
+    s += (i ? ", " : "") + r.stage_wall_s[i].first + " " + Fmt("%.1f s", r.stage_wall_s[i].second);
+    if (i < r.stage_cpu_s.size()) s += " / " + Fmt("%.1f s", r.stage_cpu_s[i].second) + " CPU";
+  }
+  return s + ")";
+}
+
 std::vector<std::pair<std::string, std::string>> CauseLegend(const ReachMap& map) {
   std::vector<std::pair<std::string, std::string>> out;
   int k = 0;
@@ -180,6 +190,9 @@ cv::Mat DrawReachMap(const ReachMap& map, const PickCell& cell, const std::vecto
     const cv::Point c = px(s.at.x, s.at.y);
     if (s.outcome == "success") {
       cv::circle(img, c, 13, cv::Scalar(20, 20, 20), 2, cv::LINE_AA);
+    } else if (s.outcome == "unreachable") {
+      // The pick cycle found no feasible handle either (its 150 x 8 against the map's few).
+      cv::circle(img, c + cv::Point(0, -12), 5, cv::Scalar(20, 20, 20), cv::FILLED, cv::LINE_AA);
     } else {
       cv::line(img, c + cv::Point(-11, -11), c + cv::Point(11, 11), cv::Scalar(20, 20, 20), 3, cv::LINE_AA);
       cv::line(img, c + cv::Point(-11, 11), c + cv::Point(11, -11), cv::Scalar(20, 20, 20), 3, cv::LINE_AA);
@@ -204,7 +217,8 @@ cv::Mat DrawReachMap(const ReachMap& map, const PickCell& cell, const std::vecto
   ly += 20;
   text("0 %                              100 %");
   text("ring: simulated pick succeeded");
-  text("cross: simulated pick failed");
+  text("cross: simulated pick failed (physics)");
+  text("dot: the pick found no feasible handle");
   ly += 10;
   text("unreachable, cause (samples):");
   for (const auto& [letter, cause] : legend) {
@@ -223,17 +237,15 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
   const bool go = r.Go();
   std::ostringstream md;
   md << "# Validation of cell `" << r.cell_name << "`: " << (go ? "GO" : "NO-GO") << "\n\n";
-  md << "Cell file: `" << r.cell_file.string() << "`. Wall time " << Fmt("%.1f s", r.wall_s) << " (";
-  for (std::size_t i = 0; i < r.stage_wall_s.size(); ++i)
-    md << (i ? ", " : "") << r.stage_wall_s[i].first << " " << Fmt("%.1f s", r.stage_wall_s[i].second);
-  md << ").\n\n## Go / no-go\n\n| check | figure | threshold | result | note |\n|---|---|---|---|---|\n";
+  md << "Cell file: `" << r.cell_file.string() << "`. " << TimeLine(r) << ".\n\n## Go / no-go\n\n| check | figure | threshold | result | note |\n|---|---|---|---|---|\n";
   for (const auto& g : r.table)
     md << "| " << g.check << " | " << g.figure << " | " << g.threshold << " | **" << g.status << "** | " << g.note << " |\n";
   md << "\n## Reachability\n\nEach map is the bin floor seen from above (back of the bin at the top, the robot's side at "
         "the bottom). A square is a grid position of the object's centre, coloured by the fraction of headings at which the "
         "truth planner's handles give a feasible pick (IK, lines into and out of the bin, clearance of arm, RG2 and camera "
-        "housing to the rack, the lift); a letter names the cause where a heading has none; rings and crosses are "
-        "simulated picks (heading 0) that succeeded or failed.\n\n";
+        "housing to the rack, the lift); a letter names the cause where a heading has none; a ring is a simulated pick "
+        "(heading 0) that succeeded, a cross one that failed in the physics (slipped, missed, ...), a dot one whose pick "
+        "cycle found no feasible handle either.\n\n";
   md << "| object | pose | grid | headings | pickable | most frequent causes |\n|---|---|---|---|---|---|\n";
   for (const auto& m : r.maps) {
     std::string causes;
@@ -308,22 +320,27 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
     << "</title><style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:collapse;margin:8px 0}"
        "td,th{border:1px solid #bbb;padding:3px 8px;font-size:13px;text-align:left}.pass{background:#c8efc8}"
        ".fail{background:#f5b8b8}.notrun{background:#eee}.verdict{font-size:28px;font-weight:bold}"
-       ".go{color:#1a7a1a}.nogo{color:#b01010}img{margin:6px;border:1px solid #ddd;max-width:100%}</style></head><body>";
+       ".go{color:#1a7a1a}.nogo{color:#b01010}img{margin:6px;border:1px solid #ddd;max-width:100%}.maps img{width:calc(50% - 14px)}</style></head><body>";
   h << "<h1>Validation of cell " << HtmlEscape(r.cell_name) << "</h1><p class=\"verdict " << (go ? "go\">GO" : "nogo\">NO-GO")
-    << "</p><p>Cell file " << HtmlEscape(r.cell_file.string()) << "; wall time " << Fmt("%.1f s", r.wall_s) << ".</p>";
+    << "</p><p>Cell file " << HtmlEscape(r.cell_file.string()) << ". " << HtmlEscape(TimeLine(r)) << ".</p>";
   h << "<h2>Go / no-go</h2><table><tr><th>check</th><th>figure</th><th>threshold</th><th>result</th><th>note</th></tr>";
   for (const auto& g : r.table)
     h << "<tr class=\"" << (g.status == "pass" ? "pass" : g.status == "fail" ? "fail" : "notrun") << "\"><td>" << HtmlEscape(g.check)
       << "</td><td>" << HtmlEscape(g.figure) << "</td><td>" << HtmlEscape(g.threshold) << "</td><td>" << g.status << "</td><td>"
       << HtmlEscape(g.note) << "</td></tr>";
   h << "</table><h2>Reachability</h2><p>The bin floor from above: back of the bin at the top, the robot's side at the bottom. "
-       "Colour: fraction of headings with a feasible grasp; letter: the cause where a heading has none; ring / cross: a "
-       "simulated pick that succeeded / failed.</p>";
+       "Colour: fraction of headings with a feasible grasp; letter: the cause where a heading has none; ring: a simulated "
+       "pick that succeeded; cross: one that failed in the physics; dot: one whose pick cycle found no feasible handle "
+       "either.</p><div class=\"maps\">";
   for (const auto& p : r.map_pngs) h << embed(p);
+  h << "</div>";
   if (!r.sim_picks.empty()) {
-    h << "<h2>Simulated picks</h2><table><tr><th>object</th><th>pose</th><th>x</th><th>y</th><th>map</th><th>outcome</th><th>message</th></tr>";
+    h << "<h2>Simulated picks</h2><p>Green: the pick agrees with the map; red: it failed where the map is feasible; "
+         "grey: it succeeded where the map (with its few handles) says unreachable.</p><table><tr><th>object</th><th>pose</th>"
+         "<th>x (m)</th><th>y (m)</th><th>map</th><th>outcome</th><th>message</th></tr>";
     for (const auto& s : r.sim_picks)
-      h << "<tr><td>" << s.object << "</td><td>" << s.pose << "</td><td>" << Fmt("%.3f", s.at.x) << "</td><td>" << Fmt("%.3f", s.at.y)
+      h << "<tr class=\"" << (s.map_feasible == (s.outcome == "success") ? "pass" : s.map_feasible ? "fail" : "notrun")
+        << "\"><td>" << s.object << "</td><td>" << s.pose << "</td><td>" << Fmt("%.3f", s.at.x) << "</td><td>" << Fmt("%.3f", s.at.y)
         << "</td><td>" << (s.map_feasible ? "feasible" : "unreachable") << "</td><td>" << HtmlEscape(s.outcome) << "</td><td>"
         << HtmlEscape(s.message) << "</td></tr>";
     h << "</table>";
@@ -361,6 +378,8 @@ void WriteValidationReport(const ValidationResult& r, const CellConfig& cell, co
   j["cell"] = r.cell_name;
   j["go"] = go;
   j["wall_s"] = r.wall_s;
+  j["cpu_s"] = r.cpu_s;
+  for (const auto& [stage, cpu] : r.stage_cpu_s) j["stage_cpu_s"][stage] = cpu;
   for (const auto& g : r.table) j["table"].push_back({{"check", g.check}, {"figure", g.figure}, {"threshold", g.threshold}, {"status", g.status}, {"note", g.note}});
   for (const auto& m : r.maps) {
     nlohmann::json causes = nlohmann::json::array();

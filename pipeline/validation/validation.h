@@ -62,7 +62,9 @@ struct ValidationResult {
   std::string twin_note;                 // how the network path ran, or why not
   std::vector<GoRow> table;
   double wall_s = 0;
+  double cpu_s = 0;  // user + system of this process and its waited-for children (the workers)
   std::vector<std::pair<std::string, double>> stage_wall_s;
+  std::vector<std::pair<std::string, double>> stage_cpu_s;
   bool Go() const;  // no row failed
 };
 
@@ -72,7 +74,8 @@ std::vector<GoRow> MakeGoTable(const ValidationResult& r, const CellConfig& cell
 // The heat map of one reachability map: the bin floor seen from above, the back of the bin at
 // the top and the robot's side at the bottom; each grid cell coloured by the fraction of
 // headings with a feasible grasp (red 0, yellow 1/2, green 1), lettered by the cause where
-// none is feasible, and the simulated picks marked (a ring: success; a cross: failure).
+// none is feasible, and the simulated picks marked (a ring: success; a cross: a failure in the
+// physics; a dot: the pick cycle found no feasible handle either).
 // Returns the BGR image.
 cv::Mat DrawReachMap(const ReachMap& map, const PickCell& cell, const std::vector<SimPickRow>& sim);
 // The letter of each cause in the map's legend (A, B, ... in the order of Causes()).
