@@ -99,10 +99,9 @@ class TwinProcess {
   TwinProcess(const std::filesystem::path& scenario, const std::filesystem::path& cell, const std::filesystem::path& dir)
       : log_(dir / "twin.log"), client_cell_(dir / "cell.yaml") {
     CreateDirectories(dir);
-    std::error_code ec;
-    const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (ec) throw IoError("/proc/self/exe: " + ec.message() + " (the twin is this binary's `twin` command)");
-    const std::vector<std::string> argv = {self.string(), "twin", scenario.string(), "--cell", cell.string(),
+    // This very binary through /proc/self/exe (also when its file was replaced since it started).
+    const std::filesystem::path self = "/proc/self/exe";
+    const std::vector<std::string> argv = {"pickbench", "twin", scenario.string(), "--cell", cell.string(),
                                            "--ports", "0", "--camera", "frames", "--write-cell", client_cell_.string(),
                                            "--camera-dir", (dir / "camera").string(), "--out", (dir / "twin").string()};
     std::vector<char*> args;
@@ -116,7 +115,7 @@ class TwinProcess {
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) {
       pid_ = -1;
-      throw IoError(self.string() + " twin: cannot start it: " + std::strerror(rc));
+      throw IoError(self.string() + " twin (this binary's twin command): cannot start it: " + std::strerror(rc));
     }
   }
   ~TwinProcess() { Stop(); }
@@ -298,8 +297,14 @@ int RunValidate(const ValidateOptions& opt) {
       res.twin_note = twin_trials == 0 ? "--twin-trials 0" : "every planner of the suite needs the truth" + skipped;
     } else {
       res.twin_note = "through `pickbench twin` (--backend real --execute, one trial at a time)" + skipped;
+      std::string declutter;
       for (std::size_t i = 0; i < s.scenarios.size(); ++i) {
         const SuiteEntry& e = s.scenarios[i];
+        if (LoadScenarioForRun(e.file, res.cell_file).campaign.declutter) {
+          // The real backend picks one object per trial (drivers/real_backend.cc).
+          declutter += (declutter.empty() ? "" : ", ") + names[i];
+          continue;
+        }
         const std::filesystem::path dir = opt.out / "suite_twin" / names[i];
         if (std::filesystem::exists(dir)) std::filesystem::remove_all(dir);
         TwinProcess twin(e.file, res.cell_file, dir);
@@ -321,7 +326,14 @@ int RunValidate(const ValidateOptions& opt) {
         tc.trials = twin_trials > 0 ? std::min(twin_trials, in_process) : in_process;
         tc.jobs = 1;
         tc.write_images = false;
-        const CampaignSummary ts_sum = RunCampaign(tc);
+        CampaignSummary ts_sum;
+        try {
+          ts_sum = RunCampaign(tc);
+        } catch (const std::exception& x) {
+          res.twin_status = "fail";
+          res.twin_note = names[i] + " through the twin: " + x.what() + "; twin log: " + twin.Tail();
+          break;
+        }
         twin.Stop();
         const double min = e.min_success ? *e.min_success : s.min_success.value_or(0.0);
         for (const std::string& planner : twin_planners) {
@@ -330,6 +342,11 @@ int RunValidate(const ValidateOptions& opt) {
                                Agreement(sum, ts_sum, planner, names[i])});
         }
       }
+      if (!declutter.empty() && res.twin_status.empty())
+        res.twin_note += "; " + declutter + " not through the twin (declutter rounds: the real backend picks one object per trial)";
+      if (res.twin_status.empty() &&
+          std::none_of(res.suite.begin(), res.suite.end(), [](const SuiteRow& r) { return r.backend == "twin"; }))
+        res.twin_status = "not run";
     }
   }
   stage("suite", ts);

@@ -192,7 +192,7 @@ cv::Mat DrawReachMap(const ReachMap& map, const PickCell& cell, const std::vecto
       cv::circle(img, c, 13, cv::Scalar(20, 20, 20), 2, cv::LINE_AA);
     } else if (s.outcome == "unreachable") {
       // The pick cycle found no feasible handle either (its 150 x 8 against the map's few).
-      cv::circle(img, c + cv::Point(0, -12), 5, cv::Scalar(20, 20, 20), cv::FILLED, cv::LINE_AA);
+      cv::circle(img, c + cv::Point(15, 0), 5, cv::Scalar(20, 20, 20), cv::FILLED, cv::LINE_AA);  // beside the letter
     } else {
       cv::line(img, c + cv::Point(-11, -11), c + cv::Point(11, 11), cv::Scalar(20, 20, 20), 3, cv::LINE_AA);
       cv::line(img, c + cv::Point(-11, 11), c + cv::Point(11, -11), cv::Scalar(20, 20, 20), 3, cv::LINE_AA);

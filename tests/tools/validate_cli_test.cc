@@ -67,6 +67,26 @@ TEST(ValidateCli, CoarseDefaultCellWritesMapsAndReportsAndExitsByTheTable) {
   EXPECT_GT(j.at("maps")[0].at("pickable").get<double>(), 0.3);
 }
 
+// The maps run on --jobs threads and the simulated picks in --jobs worker processes: the
+// report's figures are the same for any count.
+TEST(ValidateCli, TheSameFiguresForAnyJobsCount) {
+  const auto dir = testing::ScratchDir("validate_cli_jobs");
+  std::string cell = CoarseCell();
+  const auto at = cell.find("sim_stride: 100");
+  ASSERT_NE(at, std::string::npos);
+  cell.replace(at, 15, "sim_stride: 1");  // every grid point of the 3 x 3 grid
+  WriteFile(dir / "cell.yaml", cell);
+  std::vector<nlohmann::json> reports;
+  for (const char* jobs : {"1", "3"}) {
+    const CliRun r = Pickbench("validate " + (dir / "cell.yaml").string() + " --jobs " + jobs + " --out " +
+                               (dir / (std::string("out") + jobs)).string());
+    ASSERT_TRUE(r.code == 0 || r.code == 1) << r.output;
+    reports.push_back(Report(dir / (std::string("out") + jobs)));
+  }
+  ASSERT_EQ(reports[0].at("sim_picks").size(), 9u);
+  for (const char* key : {"maps", "sim_picks", "safety", "table"}) EXPECT_EQ(reports[0].at(key), reports[1].at(key)) << key;
+}
+
 TEST(ValidateCli, ACellTheArmCannotReachIsNoGo) {
   const auto dir = testing::ScratchDir("validate_cli_far");
   // The rack 1.2 m further away: out of the UR10's reach.
