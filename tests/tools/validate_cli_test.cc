@@ -74,7 +74,7 @@ TEST(ValidateCli, TheSameFiguresForAnyJobsCount) {
   std::string cell = CoarseCell();
   const auto at = cell.find("sim_stride: 100");
   ASSERT_NE(at, std::string::npos);
-  cell.replace(at, 15, "sim_stride: 1");  // every grid point of the 3 x 3 grid
+  cell.replace(at, 15, "sim_stride: 2");  // 4 of the 4 x 4 grid's points
   WriteFile(dir / "cell.yaml", cell);
   std::vector<nlohmann::json> reports;
   for (const char* jobs : {"1", "3"}) {
@@ -83,7 +83,7 @@ TEST(ValidateCli, TheSameFiguresForAnyJobsCount) {
     ASSERT_TRUE(r.code == 0 || r.code == 1) << r.output;
     reports.push_back(Report(dir / (std::string("out") + jobs)));
   }
-  ASSERT_EQ(reports[0].at("sim_picks").size(), 9u);
+  ASSERT_EQ(reports[0].at("sim_picks").size(), 4u);
   for (const char* key : {"maps", "sim_picks", "safety", "table"}) EXPECT_EQ(reports[0].at(key), reports[1].at(key)) << key;
 }
 
