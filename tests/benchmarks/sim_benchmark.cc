@@ -1,6 +1,7 @@
 // Figures for the closing notes, not pass/fail tests: the time to render one frame (colour,
 // depth and mask) of the cluttered bin from the wrist camera, one mj_step of that scene,
-// the Kinect v1 depth noise, and the whole settle of a dropped scene.
+// the Kinect v1 depth noise, and the whole settle of a dropped scene. The whole suite's
+// trials per hour and stage times: tools/bench_suite.
 //
 //   build/tests/pickbench_benchmarks                         # all
 //   LP_NUM_THREADS=1 build/tests/pickbench_benchmarks --benchmark_filter=Render
@@ -42,7 +43,22 @@ void BM_RenderRgbDepthMask(benchmark::State& st) {
   }
   st.counters["px"] = 640 * 480;
 }
-BENCHMARK(BM_RenderRgbDepthMask)->Unit(benchmark::kMillisecond);
+// Process CPU time: llvmpipe rasterises in its own thread(s), which the default (main-thread)
+// CPU time leaves out. On a loaded machine this, not the wall time, is the figure to compare.
+BENCHMARK(BM_RenderRgbDepthMask)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
+// The colour pass alone (lights and the key light's shadow), 640 x 480, without depth or mask.
+void BM_RenderColour(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  Renderer renderer(*c.scene);
+  std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
+  const auto lights = VaryLights(c.scene->scenario(), rng);
+  for (auto _ : st) {
+    cv::Mat rgb = renderer.RenderColour(*c.state, c.scene->wrist_camera_id(), lights, 640, 480);
+    benchmark::DoNotOptimize(rgb.data);
+  }
+}
+BENCHMARK(BM_RenderColour)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 void BM_KinectNoise(benchmark::State& st) {
   Clutter& c = SettledClutter();
@@ -65,6 +81,17 @@ void BM_MjStepClutter(benchmark::State& st) {
   st.counters["ncon"] = c.state->data()->ncon;
 }
 BENCHMARK(BM_MjStepClutter)->Unit(benchmark::kMicrosecond);
+
+// One step of a single object in the bin (the arm at rest, the box on the floor).
+void BM_MjStepSingleBox(benchmark::State& st) {
+  static const std::shared_ptr<const SimScene> scene =
+      SimScene::Build(LoadScenario(testing::RepoPath("scenarios/single_box.yaml")));
+  SimState state(scene);
+  PlaceAndSettle(state, scene->scenario().seed);
+  for (auto _ : st) state.Step(1);
+  st.counters["ncon"] = state.data()->ncon;
+}
+BENCHMARK(BM_MjStepSingleBox)->Unit(benchmark::kMicrosecond);
 
 void BM_DropAndSettleClutter(benchmark::State& st) {
   Clutter& c = SettledClutter();
