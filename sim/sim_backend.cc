@@ -1,6 +1,7 @@
 #include "sim/sim_backend.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "pipeline/campaign/object_library.h"
 #include "pipeline/core/check.h"
@@ -121,13 +122,57 @@ class SimPickSession : public PickSession {
   std::unique_ptr<TrialRecorder> recorder_;
 };
 
+// The last scene an instance settled, for the next trial of the same seed (the other planners'
+// trials of that scene: the campaign hands them to the worker that settled it). A restored
+// state is the settled one bit for bit (SimSnapshot), so a trial's record does not depend on
+// whether its scene was settled or restored; a seed whose scene did not settle fails again
+// with the same error. One scene is kept: its mjData is the memory it costs.
+class SettledScenes {
+ public:
+  // Brings `state` to the settled scene of `seed` and returns the first target.
+  std::string Prepare(SimState& state, std::uint64_t seed) {
+    if (!last_ || last_->seed != seed) {
+      last_.reset();
+      Entry e;
+      e.seed = seed;
+      try {
+        e.target = PlaceAndSettle(state, seed).target;
+        e.snapshot = std::make_unique<SimSnapshot>(state);
+      } catch (const SceneNotSettledError& err) {
+        e.error = err.what();
+      } catch (const SimUnstableError& err) {
+        e.error = err.what();
+        e.unstable = true;
+      }
+      last_ = std::move(e);
+    } else if (last_->snapshot) {
+      state.Restore(*last_->snapshot);
+    }
+    if (!last_->snapshot) {
+      if (last_->unstable) throw SimUnstableError(last_->error);
+      throw SceneNotSettledError(last_->error);
+    }
+    return last_->target;
+  }
+  void Clear() { last_.reset(); }
+
+ private:
+  struct Entry {
+    std::uint64_t seed = 0;
+    std::unique_ptr<SimSnapshot> snapshot;  // null when the scene did not settle
+    std::string target, error;
+    bool unstable = false;
+  };
+  std::optional<Entry> last_;
+};
+
 class SimSceneSession : public SceneSession {
  public:
-  SimSceneSession(std::shared_ptr<const SimScene> scene, Renderer& renderer, std::uint64_t seed)
+  SimSceneSession(std::shared_ptr<const SimScene> scene, Renderer& renderer, std::uint64_t seed,
+                  SettledScenes& settled)
       : scene_(scene), state_(scene), renderer_(renderer) {
     const double wall0 = WallSeconds();
-    const SettleReport report = PlaceAndSettle(state_, seed);
-    first_target_ = report.target;
+    first_target_ = settled.Prepare(state_, seed);
     in_bin_.assign(scene_->objects().size(), true);
     prepare_wall_s_ = WallSeconds() - wall0;
   }
@@ -222,12 +267,13 @@ class SimBackendInstance : public BackendInstance {
       const Scenario s = ScenarioForSeed(scenario_, seed);
       if (const std::string key = ObjectsKey(s); key != objects_key_) {
         renderer_.reset();
+        settled_.Clear();
         scene_ = SimScene::Build(s);
         renderer_ = std::make_unique<Renderer>(*scene_);
         objects_key_ = key;
       }
     }
-    return std::make_unique<SimSceneSession>(scene_, *renderer_, seed);
+    return std::make_unique<SimSceneSession>(scene_, *renderer_, seed, settled_);
   }
 
  private:
@@ -240,6 +286,7 @@ class SimBackendInstance : public BackendInstance {
   std::shared_ptr<const SimScene> scene_;
   std::unique_ptr<Renderer> renderer_;
   std::string objects_key_;
+  SettledScenes settled_;
 };
 
 class SimBackend : public Backend {

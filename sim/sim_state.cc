@@ -70,6 +70,28 @@ SimState::~SimState() {
   t_spare.scene = scene_;
 }
 
+SimSnapshot::SimSnapshot(const SimState& state)
+    : scene_(state.scene_), data_(mj_makeData(state.model())), arm_target_(state.arm_target_),
+      arm_target_velocity_(state.arm_target_velocity_), arm_torque_(state.arm_torque_),
+      arm_torque_demand_(state.arm_torque_demand_), gripper_(state.gripper_) {
+  PB_CHECK(data_ != nullptr, "mj_makeData failed (out of memory?)");
+  mj_copyData(data_, state.model(), state.data_);
+}
+
+SimSnapshot::~SimSnapshot() {
+  if (data_) mj_deleteData(data_);
+}
+
+void SimState::Restore(const SimSnapshot& snapshot) {
+  PB_CHECK(snapshot.scene_ == scene_, "a snapshot of another scene");
+  mj_copyData(data_, model(), snapshot.data_);
+  arm_target_ = snapshot.arm_target_;
+  arm_target_velocity_ = snapshot.arm_target_velocity_;
+  arm_torque_ = snapshot.arm_torque_;
+  arm_torque_demand_ = snapshot.arm_torque_demand_;
+  gripper_ = snapshot.gripper_;
+}
+
 void SimState::TeleportArm(const Ur10Joints& q) {
   const mjModel* m = model();
   for (int j = 0; j < 6; ++j) {

@@ -15,7 +15,26 @@
 
 namespace pb {
 
+class SimState;
 
+// A copy of a SimState's whole state: the mjData (mj_copyData: positions, velocities, the
+// solver's warm start and every quantity the last step left, which the next step reads) and
+// the servo and gripper firmware state. A state restored from it steps exactly as the saved
+// one would have, bit for bit (sim/sim_backend.cc reuses a settled scene for every planner).
+class SimSnapshot {
+ public:
+  explicit SimSnapshot(const SimState& state);
+  ~SimSnapshot();
+  SimSnapshot(const SimSnapshot&) = delete;
+  SimSnapshot& operator=(const SimSnapshot&) = delete;
+
+ private:
+  friend class SimState;
+  std::shared_ptr<const SimScene> scene_;
+  mjData* data_ = nullptr;
+  Ur10Joints arm_target_, arm_target_velocity_, arm_torque_, arm_torque_demand_;
+  Rg2Controller gripper_;
+};
 
 class SimState {
  public:
@@ -58,6 +77,8 @@ class SimState {
   const Ur10Joints& arm_torque_demand() const { return arm_torque_demand_; }
   const Ur10Joints& arm_torque_limit() const { return arm_torque_limit_; }
   double time() const { return data_->time; }
+  // Puts this state back to a snapshot of a state of the same scene.
+  void Restore(const SimSnapshot& snapshot);
 
   // The simulated RG2 firmware; Step() runs it every physics step. Starts fully open.
   Rg2Controller& gripper() { return gripper_; }
@@ -71,6 +92,7 @@ class SimState {
   void SetObjectPose(int i, const Eigen::Isometry3d& X_WO);
 
  private:
+  friend class SimSnapshot;
   void CheckFinite(const char* where) const;
   // Generalized force (arm joints) that holds the payload's weight against gravity.
   Ur10Joints PayloadFeedForward();

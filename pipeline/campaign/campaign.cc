@@ -395,10 +395,48 @@ bool SendMessage(int fd, char type, const std::string& payload) {
   _exit(code);
 }
 
+// The tasks left to hand out. A worker gets a task of the scene it ran last (the same scenario
+// and trial, so the same seed, with another planner) while one is left, otherwise the next in
+// canonical order: each scene is then prepared once per worker whatever --jobs (the sim
+// backend keeps its last settled scene, sim/sim_backend.cc), not once per planner. Which
+// worker runs a task does not change its record.
+class TaskQueue {
+ public:
+  TaskQueue(const Plan& plan, std::vector<int> todo) : plan_(plan), todo_(std::move(todo)), taken_(todo_.size()) {
+    for (std::size_t k = 0; k < todo_.size(); ++k) siblings_[SceneOf(todo_[k])].push_back(k);
+  }
+  bool empty() const { return left_ == 0; }
+  // The next task for a worker whose last task was `last` (-1: none).
+  int Take(int last) {
+    if (last >= 0)
+      if (auto it = siblings_.find(SceneOf(last)); it != siblings_.end()) {
+        auto& pending = it->second;
+        while (!pending.empty() && taken_[pending.front()]) pending.pop_front();
+        if (!pending.empty()) return TakeAt(pending.front());
+      }
+    while (taken_[cursor_]) ++cursor_;
+    return TakeAt(cursor_);
+  }
+
+ private:
+  std::pair<int, int> SceneOf(int task) const { return {plan_.tasks[task].scenario, plan_.tasks[task].trial}; }
+  int TakeAt(std::size_t k) {
+    taken_[k] = true;
+    --left_;
+    return todo_[k];
+  }
+  const Plan& plan_;
+  std::vector<int> todo_;
+  std::vector<bool> taken_;
+  std::map<std::pair<int, int>, std::deque<std::size_t>> siblings_;
+  std::size_t cursor_ = 0, left_ = todo_.size();
+};
+
 struct Worker {
   pid_t pid = -1;
   int task_fd = -1, result_fd = -1;
   int task = -1;  // index into plan.tasks being run, -1 when idle
+  int last_task = -1;  // the task it ran before (TaskQueue: the same scene next)
   double started = 0, deadline = 0;  // wall clock: when the task was handed out, the watchdog's limit
   std::string buffer;
   bool alive() const { return pid > 0; }
@@ -697,7 +735,7 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
     ignore.sa_handler = SIG_IGN;
     sigaction(SIGPIPE, &ignore, &previous);
     std::deque<Worker> workers;  // references stay valid as workers are added
-    std::size_t next = 0;
+    TaskQueue queue(plan, todo);
     auto reap = [&](Worker& w) {
       int status = 0;
       rusage ru{};
@@ -710,14 +748,14 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
       return status;
     };
     auto assign = [&](Worker& w) {
-      if (next >= todo.size() || input_error || io_error) {
+      if (queue.empty() || input_error || io_error) {
         if (w.task_fd >= 0) ::close(w.task_fd);  // EOF: the worker exits
         w.task_fd = -1;
         w.task = -1;
         return;
       }
-      const std::int32_t index = todo[next++];
-      w.task = index;
+      const std::int32_t index = queue.Take(w.last_task);
+      w.task = w.last_task = index;
       w.started = WallSeconds();
       w.deadline = w.started + plan.scenarios[plan.tasks[index].scenario].limit.wall_s;
       if (!WriteAll(w.task_fd, &index, 4)) {}  // a dead worker is found when its pipe ends
@@ -734,7 +772,7 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
       progress.Task(recs);
       ++out.trials_run;
       records.insert(records.end(), recs.begin(), recs.end());
-      if (next < todo.size()) {
+      if (!queue.empty()) {
         workers.push_back(SpawnWorker(plan, opt, workers));
         assign(workers.back());
       }

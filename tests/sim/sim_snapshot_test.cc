@@ -1,0 +1,66 @@
+// SimSnapshot: a state restored from a settled scene's snapshot simulates bit for bit as the
+// settled state itself (the sim backend settles a seed once and restores it for the other
+// planners' trials of that scene), and the backend's trials give the same result either way.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "pipeline/core/check.h"
+#include "sim/scene.h"
+#include "sim/sim_state.h"
+#include "tests/test_data.h"
+
+namespace pb {
+namespace {
+
+std::shared_ptr<const SimScene> SceneOf(const std::string& name) {
+  return SimScene::Build(LoadScenario(testing::RepoPath("scenarios/" + name + ".yaml")));
+}
+
+// Moves the arm and closes the gripper for n steps, as a pick would.
+void Drive(SimState& s, int n) {
+  Ur10Joints q = s.scene().observe_q();
+  q[1] += 0.2;
+  q[2] -= 0.3;
+  s.SetArmTarget(q);
+  s.gripper().Command(0.0, 20.0);
+  s.Step(n);
+}
+
+bool SameBits(const mjtNum* a, const mjtNum* b, int n) { return std::memcmp(a, b, sizeof(mjtNum) * n) == 0; }
+
+TEST(SimSnapshot, ARestoredStateStepsBitForBitAsTheSettledOne) {
+  auto scene = SceneOf("clutter");
+  const mjModel* m = scene->model();
+  SimState settled(scene);
+  PlaceAndSettle(settled, scene->scenario().seed);
+  const SimSnapshot snapshot(settled);
+  // A second state, first used for something else, then restored.
+  SimState restored(scene);
+  Drive(restored, 50);
+  restored.Restore(snapshot);
+  EXPECT_TRUE(SameBits(settled.data()->qpos, restored.data()->qpos, m->nq));
+  Drive(settled, 400);
+  Drive(restored, 400);
+  EXPECT_TRUE(SameBits(settled.data()->qpos, restored.data()->qpos, m->nq));
+  EXPECT_TRUE(SameBits(settled.data()->qvel, restored.data()->qvel, m->nv));
+  EXPECT_EQ(settled.time(), restored.time());
+  EXPECT_EQ(settled.data()->ncon, restored.data()->ncon);
+  EXPECT_EQ(settled.gripper().Opening(settled.data()), restored.gripper().Opening(restored.data()));
+  EXPECT_EQ(settled.gripper().pad_force(), restored.gripper().pad_force());
+  for (int j = 0; j < 6; ++j) EXPECT_EQ(settled.arm_torque()[j], restored.arm_torque()[j]);
+  // The snapshot is unchanged by what its source did after it: restoring again goes back.
+  restored.Restore(snapshot);
+  EXPECT_FALSE(SameBits(settled.data()->qpos, restored.data()->qpos, m->nq));
+}
+
+TEST(SimSnapshot, ASnapshotOfAnotherSceneIsRefused) {
+  auto a = SceneOf("single_box");
+  auto b = SceneOf("single_box");
+  SimState sa(a), sb(b);
+  const SimSnapshot snapshot(sa);
+  EXPECT_THROW(sb.Restore(snapshot), CheckError);
+}
+
+}  // namespace
+}  // namespace pb
