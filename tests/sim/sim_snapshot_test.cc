@@ -5,8 +5,10 @@
 
 #include <cstring>
 
+#include "pipeline/campaign/trial.h"
 #include "pipeline/core/check.h"
 #include "sim/scene.h"
+#include "sim/sim_backend.h"
 #include "sim/sim_state.h"
 #include "tests/test_data.h"
 
@@ -60,6 +62,31 @@ TEST(SimSnapshot, ASnapshotOfAnotherSceneIsRefused) {
   SimState sa(a), sb(b);
   const SimSnapshot snapshot(sa);
   EXPECT_THROW(sb.Restore(snapshot), CheckError);
+}
+
+// The backend settles a seed once: the second trial of the same seed (another planner's, in a
+// campaign) restores it, and its result is the fresh trial's to the last bit; another seed in
+// between settles anew.
+TEST(SimSnapshot, ATrialOnARestoredSceneIsTheFreshTrial) {
+  const Scenario sc = LoadScenario(testing::RepoPath("scenarios/single_box.yaml"));
+  const auto backend = MakeSimBackend();
+  TrialConfig cfg = TrialConfigFor(sc);
+  cfg.planner = "oracle";
+  auto fresh = backend->Open(sc);
+  const TrialResult a = RunTrial(*fresh, sc, 11, cfg);
+  const TrialResult again = RunTrial(*fresh, sc, 11, cfg);   // restored
+  const TrialResult other = RunTrial(*fresh, sc, 12, cfg);   // settled
+  auto reopened = backend->Open(sc);
+  const TrialResult b = RunTrial(*reopened, sc, 12, cfg);
+  for (const auto& [x, y] : {std::pair(&a, &again), std::pair(&other, &b)}) {
+    EXPECT_EQ(x->outcome, y->outcome);
+    EXPECT_EQ(x->target, y->target);
+    EXPECT_EQ(x->handles, y->handles);
+    EXPECT_EQ(x->handle_index, y->handle_index);
+    EXPECT_EQ(x->lift_height, y->lift_height);
+    EXPECT_EQ(x->final_rise, y->final_rise);
+    EXPECT_EQ(x->sim_time_s, y->sim_time_s);
+  }
 }
 
 }  // namespace
