@@ -90,6 +90,16 @@ add_dependencies(twin_tests pickbench)
 pickbench_target_options(twin_tests)
 gtest_discover_tests(twin_tests PROPERTIES LABELS twin DISCOVERY_TIMEOUT 60)
 
+# `pickbench slurm` on a real Slurm (label slurm): a single-node cluster on localhost (munged,
+# slurmctld, slurmd as child processes, stopped by their pids) runs a campaign as a job array.
+add_executable(slurm_tests slurm/slurm_test.cc drivers/process_util.cc test_data.cc)
+target_link_libraries(slurm_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(slurm_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
+add_dependencies(slurm_tests pickbench)
+pickbench_target_options(slurm_tests)
+gtest_discover_tests(slurm_tests PROPERTIES LABELS slurm DISCOVERY_TIMEOUT 60)
+
 # Figures for drivers/README.md measured through the MuJoCo twin; not a test.
 add_executable(twin_figures ${CMAKE_CURRENT_SOURCE_DIR}/twin/figures/twin_figures.cc test_data.cc)
 target_link_libraries(twin_figures PRIVATE pickbench_twin)

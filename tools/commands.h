@@ -35,6 +35,7 @@ CommandRunner AddTrainAntipodalCommand(CLI::App& app);  // train-antipodal
 CommandRunner AddTwinCommand(CLI::App& app);        // twin
 CommandRunner AddCheckCommand(CLI::App& app);       // check (tools/check_command.cc)
 CommandRunner AddViewCommand(CLI::App& app);        // view (tools/view_command.cc)
+CommandRunner AddSlurmCommands(CLI::App& app);      // slurm, slurm-status (tools/slurm_command.cc)
 
 // --- shared by the commands ---
 

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
       pb::AddRenderCommand(app),      pb::AddPickCommand(app),    pb::AddRunCommands(app),
       pb::AddPerceptionCommands(app), pb::AddPlannersCommand(app), pb::AddCheckCommand(app),
       pb::AddViewCommand(app), pb::AddValidateCommand(app), pb::AddTrainAntipodalCommand(app),
-      pb::AddTwinCommand(app)};
+      pb::AddTwinCommand(app), pb::AddSlurmCommands(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -862,6 +862,26 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
   return out;
 }
 
+int CampaignTaskCount(const CampaignOptions& options) { return MakePlan(options).tasks_all_shards; }
+
+ShardProgress ReadShardProgress(const std::filesystem::path& dir) {
+  const nlohmann::json run = ReadRunJson(dir);
+  ShardProgress p;
+  p.index = run.at("shard").at("index").get<int>();
+  p.count = run.at("shard").at("count").get<int>();
+  const int all = run.at("tasks_all_shards").get<int>();
+  // Shard I takes the tasks k with k % N == I - 1 (MakePlan).
+  p.tasks = all / p.count + (p.index - 1 < all % p.count ? 1 : 0);
+  const auto file = dir / "trials.jsonl";
+  if (InputFileProblem(file) == "no such file") return p;
+  const JsonlRead read = ReadTrialsJsonl(file, true);
+  CheckRecordsAgainstRun(read.records, read.line_numbers, file, run);
+  auto done = CompleteTasks(read.records, file);
+  DropErrorTasks(done);
+  p.complete = static_cast<int>(done.size());
+  return p;
+}
+
 CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs, const std::filesystem::path& out,
                                bool write_reports) {
   const double wall0 = WallSeconds();

@@ -114,6 +114,22 @@ CampaignSummary RunCampaign(const CampaignOptions& options);
 CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs,
                                const std::filesystem::path& out, bool write_reports = true);
 
+// The number of tasks (trials, declutter rounds) of the whole run over all shards, after the
+// same checks RunCampaign makes of the suites, scenarios, planners and options (InputError).
+int CampaignTaskCount(const CampaignOptions& options);
+
+// How far the results folder of one shard (`pickbench run --shard I/N --out DIR`) is: its
+// tasks, from its run.json, and how many of them trials.jsonl holds complete, as --resume
+// counts them (whole declutter rounds, no `error` record: those run again). Throws InputError
+// when `dir` holds no run.json or records of another run.
+struct ShardProgress {
+  int index = 1, count = 1;  // shard I of N
+  int tasks = 0;             // the shard's tasks
+  int complete = 0;          // of them complete
+  bool done() const { return complete == tasks; }
+};
+ShardProgress ReadShardProgress(const std::filesystem::path& dir);
+
 // scenarios/default_suite.yaml of the source tree.
 std::filesystem::path DefaultSuitePath();
 
