@@ -94,6 +94,7 @@ gtest_discover_tests(twin_tests PROPERTIES LABELS twin DISCOVERY_TIMEOUT 60)
 # slurmctld, slurmd as child processes, stopped by their pids) runs a campaign as a job array.
 add_executable(slurm_tests slurm/slurm_test.cc drivers/process_util.cc test_data.cc)
 target_link_libraries(slurm_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+target_include_directories(slurm_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(slurm_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
 add_dependencies(slurm_tests pickbench)
