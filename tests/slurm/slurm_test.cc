@@ -2,8 +2,8 @@
 // slurmctld and slurmd as child processes of the test, their key, sockets, state, spool and logs
 // in a scratch folder, ports on 127.0.0.1 that were free) runs a small campaign as a 4-task job
 // array with its dependent merge job; the merged records equal an unsplit `pickbench run`.
-// Resubmitted after one shard's output was deleted and another's cut short, only those two
-// shards run again. Skips only where the daemons cannot start: Slurm or munge not installed, or
+// A failed task cancels the merge; resubmitted after that shard was fixed and another's
+// records cut short, only those two shards run again. Skips only where the daemons cannot start: Slurm or munge not installed, or
 // not root (slurmd starts the jobs of any user, so it runs as root; CI does).
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -280,8 +280,10 @@ class SlurmTest : public ::testing::Test {
   testing::ProcessResult Run(const std::vector<std::string>& argv, double timeout_s = 300) {
     return testing::RunProcess(argv, timeout_s, slurm_->env());
   }
-  // Submits (or resubmits) the campaign in `out` and waits for its jobs; every job must complete.
-  nlohmann::json SubmitAndWait(const std::filesystem::path& suite, const std::filesystem::path& out, int tasks) {
+  // Submits (or resubmits) the campaign in `out` and waits for its jobs; every job must complete
+  // unless `states` is given (then it gets each job's final state).
+  nlohmann::json SubmitAndWait(const std::filesystem::path& suite, const std::filesystem::path& out, int tasks,
+                               std::vector<std::string>* states_out = nullptr) {
     const auto sub = Run({Pickbench(), "slurm", suite.string(), "--tasks", std::to_string(tasks), "--out",
                           out.string(), "--partition", "test", "--time", "20:00", "--submit"});
     EXPECT_EQ(sub.exit_code, 0) << sub.output;
@@ -290,7 +292,9 @@ class SlurmTest : public ::testing::Test {
     if (!job.value("array_job", "").empty()) ids = job["array_job"].get<std::string>() + "," + ids;
     const auto states = slurm_->Wait(ids, 600);
     EXPECT_FALSE(states.empty()) << "the jobs " << ids << " did not end in 600 s\n" << slurm_->Logs();
-    for (const auto& s : states) EXPECT_NE(s.find("COMPLETED"), std::string::npos) << s << "\n" << slurm_->Logs();
+    if (states_out) *states_out = states;
+    else
+      for (const auto& s : states) EXPECT_NE(s.find("COMPLETED"), std::string::npos) << s << "\n" << slurm_->Logs();
     return job;
   }
 
@@ -301,49 +305,55 @@ class SlurmTest : public ::testing::Test {
 TEST_F(SlurmTest, ArrayOfShardsMergesToTheUnsplitRunAndResubmitRunsOnlyIncompleteShards) {
   const auto suite = WriteSuite(scratch_->path());
   const auto out = *scratch_ / "campaign";
-  const nlohmann::json job = SubmitAndWait(suite, out, 4);
+  // Shard 4 fails: a folder where its trials.jsonl goes (its run exits 2), so the merge job
+  // that waits for the whole array is cancelled.
+  std::filesystem::create_directories(out / "shards" / "4" / "trials.jsonl");
+  std::vector<std::string> states;
+  const nlohmann::json job = SubmitAndWait(suite, out, 4, &states);
   EXPECT_EQ(job.value("array", ""), "1-4");
-  EXPECT_EQ(ShardsLogged(out, job.value("array_job", "")), (std::set<int>{1, 2, 3, 4}));
-  for (int i = 1; i <= 4; ++i) EXPECT_EQ(CountLines(out / "shards" / std::to_string(i) / "trials.jsonl"), 2) << i;
-  ASSERT_EQ(CountLines(out / "merged" / "trials.jsonl"), 8) << ReadText(out / "slurm" / "array.sbatch");
+  const std::string a1 = job.value("array_job", ""), m1 = job.value("merge_job", "");
+  EXPECT_EQ(ShardsLogged(out, a1), (std::set<int>{1, 2, 3, 4}));
+  std::set<std::string> expected_states = {a1 + "_1 COMPLETED", a1 + "_2 COMPLETED", a1 + "_3 COMPLETED",
+                                           a1 + "_4 FAILED", m1 + " CANCELLED"};
+  EXPECT_EQ(std::set<std::string>(states.begin(), states.end()), expected_states) << slurm_->Logs();
+  EXPECT_FALSE(std::filesystem::exists(out / "merged" / "trials.jsonl"));
+  for (int i = 1; i <= 3; ++i) EXPECT_EQ(CountLines(out / "shards" / std::to_string(i) / "trials.jsonl"), 2) << i;
+  auto status = Run({Pickbench(), "slurm-status", out.string()}, 60);
+  EXPECT_EQ(status.exit_code, 1) << status.output;
+  EXPECT_NE(status.output.find("incomplete: 4"), std::string::npos) << status.output;
 
-  // The same campaign unsplit, outside Slurm: the same outcomes, seeds, targets and handles.
-  const auto unsplit = *scratch_ / "unsplit";
-  const auto run = Run({Pickbench(), "run", suite.string(), "--jobs", "2", "--out", unsplit.string()});
-  ASSERT_TRUE(run.exit_code == 0 || run.exit_code == 1) << run.output;  // 1: a threshold (there is none here)
-  const auto cmp = Run({Pickbench(), "compare", unsplit.string(), (out / "merged").string()}, 60);
-  EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
-  EXPECT_NE(cmp.output.find("8 records agree"), std::string::npos) << cmp.output;
-
-  // Every shard complete: slurm-status says so.
-  EXPECT_EQ(Run({Pickbench(), "slurm-status", out.string()}, 60).exit_code, 0);
-
-  // Shard 3's output gone, shard 2 cut to its first trial (as if killed): only those run again.
-  std::filesystem::remove_all(out / "shards" / "3");
+  // Shard 4 fixed, shard 2 cut to its first trial (as if killed): only those two run again,
+  // shard 2 only its missing trial, and the merge follows.
+  std::filesystem::remove_all(out / "shards" / "4");
   {
     const std::string first = ReadText(out / "shards" / "2" / "trials.jsonl");
     std::ofstream(out / "shards" / "2" / "trials.jsonl", std::ios::trunc) << first.substr(0, first.find('\n') + 1);
   }
-  std::filesystem::remove_all(out / "merged");
   const auto kept = std::filesystem::last_write_time(out / "shards" / "1" / "trials.jsonl");
-  const auto status = Run({Pickbench(), "slurm-status", out.string()}, 60);
-  EXPECT_EQ(status.exit_code, 1) << status.output;
-  EXPECT_NE(status.output.find("incomplete: 2-3"), std::string::npos) << status.output;
-
   const nlohmann::json again = SubmitAndWait(suite, out, 4);
-  EXPECT_EQ(again.value("array", ""), "2-3");
-  EXPECT_NE(again.value("array_job", ""), job.value("array_job", ""));
-  EXPECT_EQ(ShardsLogged(out, again.value("array_job", "")), (std::set<int>{2, 3}));
-  EXPECT_NE(ReadText(out / "slurm" / "logs" / ("shard-2-job" + again.value("array_job", "") + ".out"))
-                .find("2 trials (1 run now)"),
+  EXPECT_EQ(again.value("array", ""), "2,4");
+  const std::string a2 = again.value("array_job", "");
+  EXPECT_NE(a2, a1);
+  EXPECT_EQ(ShardsLogged(out, a2), (std::set<int>{2, 4}));
+  EXPECT_NE(ReadText(out / "slurm" / "logs" / ("shard-2-job" + a2 + ".out")).find("2 trials (1 run now)"),
             std::string::npos);
   EXPECT_EQ(std::filesystem::last_write_time(out / "shards" / "1" / "trials.jsonl"), kept) << "shard 1 ran again";
-  const auto cmp2 = Run({Pickbench(), "compare", unsplit.string(), (out / "merged").string()}, 60);
-  EXPECT_EQ(cmp2.exit_code, 0) << cmp2.output;
+  ASSERT_EQ(CountLines(out / "merged" / "trials.jsonl"), 8) << ReadText(out / "slurm" / "array.sbatch");
+  status = Run({Pickbench(), "slurm-status", out.string()}, 60);
+  EXPECT_EQ(status.exit_code, 0) << status.output;
+
+  // The same campaign unsplit, outside Slurm: the same outcomes, seeds, targets and handles.
+  const auto unsplit = *scratch_ / "unsplit";
+  const auto run = Run({Pickbench(), "run", suite.string(), "--jobs", "2", "--out", unsplit.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto cmp = Run({Pickbench(), "compare", unsplit.string(), (out / "merged").string()}, 60);
+  EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
+  EXPECT_NE(cmp.output.find("8 records agree"), std::string::npos) << cmp.output;
 
   // Nothing left to run: only the merge job is submitted.
   const nlohmann::json third = SubmitAndWait(suite, out, 4);
   EXPECT_EQ(third.value("array", "x"), "");
+  EXPECT_EQ(third.value("array_job", ""), "");
   EXPECT_EQ(CountLines(out / "merged" / "trials.jsonl"), 8);
 }
 
