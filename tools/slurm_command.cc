@@ -202,6 +202,7 @@ int RunSlurm(const SlurmOptions& o) {
   if (c.inputs.empty()) c.inputs.push_back(DefaultSuitePath());
   c.planners = SplitComma(o.planners);
   c.trials = o.trials;
+  for (const auto& m : o.models) c.model_dirs.push_back(Absolute(m));
   if (o.seed) c.seed = ParseSeedOption("--seed", *o.seed);
   c.min_success = o.min_success;
   if (o.trial_timeout) c.trial_timeout = *o.trial_timeout;
@@ -220,7 +221,7 @@ int RunSlurm(const SlurmOptions& o) {
   if (!c.cell.empty()) add("--cell", Absolute(c.cell).string());
   if (o.detector != "auto") add("--detector", o.detector);
   if (!o.box_file.empty()) add("--box-file", Absolute(o.box_file).string());
-  for (const auto& m : o.models) add("--models", Absolute(m).string());
+  for (const auto& m : c.model_dirs) add("--models", m.string());
   if (o.trials) add("--trials", std::to_string(*o.trials));
   if (o.seed) add("--seed", *o.seed);
   if (o.min_success) add("--min-success", nlohmann::json(*o.min_success).dump());

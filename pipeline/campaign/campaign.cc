@@ -862,7 +862,16 @@ CampaignSummary RunCampaign(const CampaignOptions& opt) {
   return out;
 }
 
-int CampaignTaskCount(const CampaignOptions& options) { return MakePlan(options).tasks_all_shards; }
+int CampaignTaskCount(const CampaignOptions& options) {
+  const Plan plan = MakePlan(options);
+  // Every target's model, as RunCampaign checks it (only checked: nothing is trained here).
+  if (!options.user_planner) {
+    CampaignOptions check = options;
+    check.train_missing = nullptr;
+    PrepareModels(plan, check);
+  }
+  return plan.tasks_all_shards;
+}
 
 ShardProgress ReadShardProgress(const std::filesystem::path& dir) {
   const nlohmann::json run = ReadRunJson(dir);

@@ -115,7 +115,8 @@ CampaignSummary MergeCampaigns(const std::vector<std::filesystem::path>& dirs,
                                const std::filesystem::path& out, bool write_reports = true);
 
 // The number of tasks (trials, declutter rounds) of the whole run over all shards, after the
-// same checks RunCampaign makes of the suites, scenarios, planners and options (InputError).
+// same checks RunCampaign makes of the suites, scenarios, planners, trained models (never
+// training them) and options (InputError).
 int CampaignTaskCount(const CampaignOptions& options);
 
 // How far the results folder of one shard (`pickbench run --shard I/N --out DIR`) is: its

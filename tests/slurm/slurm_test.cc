@@ -283,11 +283,18 @@ class SlurmTest : public ::testing::Test {
   // Submits (or resubmits) the campaign in `out` and waits for its jobs; every job must complete
   // unless `states` is given (then it gets each job's final state).
   nlohmann::json SubmitAndWait(const std::filesystem::path& suite, const std::filesystem::path& out, int tasks,
-                               std::vector<std::string>* states_out = nullptr) {
-    const auto sub = Run({Pickbench(), "slurm", suite.string(), "--tasks", std::to_string(tasks), "--out",
-                          out.string(), "--partition", "test", "--time", "20:00", "--submit"});
+                               std::vector<std::string>* states_out = nullptr, bool resubmit_while_live = false) {
+    const std::vector<std::string> submit = {Pickbench(), "slurm", suite.string(), "--tasks", std::to_string(tasks),
+                                             "--out", out.string(), "--partition", "test", "--time", "20:00", "--submit"};
+    const auto sub = Run(submit);
     EXPECT_EQ(sub.exit_code, 0) << sub.output;
     const nlohmann::json job = JobJson(out);
+    if (resubmit_while_live) {  // a second array into the same shard folders: refused
+      const auto twice = Run(submit);
+      EXPECT_EQ(twice.exit_code, 2) << twice.output;
+      EXPECT_NE(twice.output.find("still queued or running"), std::string::npos) << twice.output;
+      EXPECT_EQ(JobJson(out), job) << "the refused submission changed job.json";
+    }
     std::string ids = job.value("merge_job", "");
     if (!job.value("array_job", "").empty()) ids = job["array_job"].get<std::string>() + "," + ids;
     const auto states = slurm_->Wait(ids, 600);
@@ -309,7 +316,7 @@ TEST_F(SlurmTest, ArrayOfShardsMergesToTheUnsplitRunAndResubmitRunsOnlyIncomplet
   // that waits for the whole array is cancelled.
   std::filesystem::create_directories(out / "shards" / "4" / "trials.jsonl");
   std::vector<std::string> states;
-  const nlohmann::json job = SubmitAndWait(suite, out, 4, &states);
+  const nlohmann::json job = SubmitAndWait(suite, out, 4, &states, true);
   EXPECT_EQ(job.value("array", ""), "1-4");
   const std::string a1 = job.value("array_job", ""), m1 = job.value("merge_job", "");
   EXPECT_EQ(ShardsLogged(out, a1), (std::set<int>{1, 2, 3, 4}));

@@ -49,6 +49,8 @@ TEST(SlurmCli, BadInputExitsTwoNamingWhat) {
       {{"slurm", box, "--tasks", "2", "--out", out, "--partition", "a b"}, "--partition a b: only letters"},
       {{"slurm", box, "--tasks", "2", "--out", out, "--planner", "nosuch"}, "nosuch"},
       {{"slurm-status", out}, "job.json: no such file"},
+      // A planner without a trained model for the target: named now, not in every task.
+      {{"slurm", box, "--tasks", "2", "--out", out, "--planner", "gmm_handles"}, "red_box"},
   };
   for (const Case& c : cases) {
     const auto r = Pickbench(c.args);
