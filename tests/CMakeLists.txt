@@ -55,9 +55,15 @@ gtest_discover_tests(drivers_tests TEST_FILTER "-Twin*" PROPERTIES LABELS driver
 gtest_discover_tests(drivers_tests TEST_FILTER "Twin*" TEST_LIST drivers_twin_tests
   PROPERTIES LABELS twin DISCOVERY_TIMEOUT 60)
 # A label list cannot pass through gtest_discover_tests' PROPERTIES: set both labels on the
-# discovered twin tests in a script ctest includes after the discovered ones.
+# discovered twin tests in a script ctest includes after the discovered ones. The tests that
+# follow the 125 Hz stream (TwinMotion, TwinLifecycle, TwinRtde) and the MuJoCo twin's tests
+# share the lock `controller_timing`: ctest -j2 never runs two of them at once on a 2-core
+# machine (other tests still run beside them).
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/drivers_twin_labels.cmake
-  "if(drivers_twin_tests)\n  set_tests_properties(\${drivers_twin_tests} PROPERTIES LABELS \"drivers;twin\")\nendif()\n")
+  "if(drivers_twin_tests)\n  set_tests_properties(\${drivers_twin_tests} PROPERTIES LABELS \"drivers;twin\")\n"
+  "  foreach(t \${drivers_twin_tests})\n    if(t MATCHES \"^Twin(Motion|Lifecycle|Rtde)\\\\.\")\n"
+  "      set_tests_properties(\${t} PROPERTIES RESOURCE_LOCK controller_timing)\n    endif()\n  endforeach()\n"
+  "endif()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/drivers_twin_labels.cmake)
 
 # Figures for drivers/README.md (RTDE jitter, command-to-motion latency); not a test.
@@ -88,7 +94,7 @@ target_compile_definitions(twin_tests PRIVATE PICKBENCH_SOURCE_DIR="${PROJECT_SO
   PICKBENCH_BINARY="$<TARGET_FILE:pickbench>")
 add_dependencies(twin_tests pickbench)
 pickbench_target_options(twin_tests)
-gtest_discover_tests(twin_tests PROPERTIES LABELS twin DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(twin_tests PROPERTIES LABELS twin RESOURCE_LOCK controller_timing DISCOVERY_TIMEOUT 60)
 
 # Figures for drivers/README.md measured through the MuJoCo twin; not a test.
 add_executable(twin_figures ${CMAKE_CURRENT_SOURCE_DIR}/twin/figures/twin_figures.cc test_data.cc)

@@ -185,7 +185,8 @@ std::string Tables(const Summary& s) {
   std::ostringstream h;
   h << "<h2>Success per planner</h2>\n<table><tr><th>planner</th><th>trials</th><th>success</th><th>single</th>"
        "<th>cluttered</th></tr>\n";
-  for (const auto& [name, p] : s.by_planner) {
+  for (const auto& [name, planner] : s.by_planner) {
+    const auto& p = planner;  // clang 14 (the fuzz build) cannot capture a structured binding
     auto layout = [&](const char* l) {
       auto it = p.by_layout.find(l);
       return it == p.by_layout.end() ? std::string("<td class=\"num\">-</td>") : RateCell(it->second);

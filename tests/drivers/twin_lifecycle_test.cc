@@ -19,6 +19,20 @@ std::size_t CountEntries(const char* dir) {
   return n;
 }
 
+// What this test checks is the lifecycle, not the timing: the stale threshold and the watchdog
+// are widened as in the motion tests (twin_ur_test.cc), so that a host stalled for more than
+// the defaults' 32 ms (ctest -j2 beside other work) does not end the motion it needs.
+UrMotionOptions LoadTolerantOptions(const UrEmulator& ur) {
+  UrMotionOptions o;
+  o.rtde.host = "127.0.0.1";
+  o.rtde.port = ur.rtde_port();
+  o.rtde.stale_periods = 24.0;  // 200 ms
+  o.program.stale_steps = 25;
+  o.program.watchdog_hz = 2.0;
+  o.secondary_port = ur.secondary_port();
+  return o;
+}
+
 TEST(TwinLifecycle, NoThreadOrDescriptorOutlivesTheEmulatorsAndClients) {
   const std::size_t fds = CountEntries("/proc/self/fd");
   const std::size_t threads = CountEntries("/proc/self/task");
@@ -27,16 +41,13 @@ TEST(TwinLifecycle, NoThreadOrDescriptorOutlivesTheEmulatorsAndClients) {
     Rg2Emulator rg2;
     EXPECT_GT(CountEntries("/proc/self/task"), threads);
     {
-      UrMotionOptions o;
-      o.rtde.host = "127.0.0.1";
-      o.rtde.port = ur.rtde_port();
-      o.secondary_port = ur.secondary_port();
-      UrMotionDriver arm(o);
+      UrMotionDriver arm(LoadTolerantOptions(ur));
       arm.StartProgram();
       const Ur10Joints q0 = arm.State().actual_q;
       Ur10Joints q1 = q0;
       q1[5] += 0.05;
-      EXPECT_TRUE(arm.Follow(PlanJointMove(q0, q1), 5.0).ok());
+      const MotionResult r = arm.Follow(PlanJointMove(q0, q1), 5.0);
+      EXPECT_TRUE(r.ok()) << r.message;
       DashboardClient dash({"127.0.0.1", ur.dashboard_port()});
       EXPECT_EQ(dash.RobotMode(), UrRobotMode::kRunning);
       Rg2Client gripper({"127.0.0.1", rg2.port()});
@@ -45,11 +56,7 @@ TEST(TwinLifecycle, NoThreadOrDescriptorOutlivesTheEmulatorsAndClients) {
       ur.DropConnections();
       rg2.DropConnections();
     }
-    UrMotionOptions o2;
-    o2.rtde.host = "127.0.0.1";
-    o2.rtde.port = ur.rtde_port();
-    o2.secondary_port = ur.secondary_port();
-    UrMotionDriver again(o2);
+    UrMotionDriver again(LoadTolerantOptions(ur));
     again.StartProgram();
     EXPECT_EQ(ur.Status().server_errors, "");
   }
