@@ -706,7 +706,8 @@ std::string SummaryMarkdown(const Summary& s) {
 
   md << "## Success per planner\n\n"
      << Header({"planner", "trials", "success", "single", "cluttered"});
-  for (const auto& [name, p] : s.by_planner) {
+  for (const auto& [name, planner] : s.by_planner) {
+    const auto& p = planner;  // clang 14 (the fuzz build) cannot capture a structured binding
     auto layout = [&](const char* l) {
       auto it = p.by_layout.find(l);
       return it == p.by_layout.end() ? std::string("-") : RateText(it->second) + " (" + Count(it->second) + ")";
@@ -736,7 +737,8 @@ std::string SummaryMarkdown(const Summary& s) {
   if (!shapes.empty()) {
     md << "\n## Per true shape and layout (Table III layout)\n\n"
        << "P: the planner's detected shape equals the true shape; H: the pick succeeded.\n";
-    for (const auto& [name, p] : s.by_planner) {
+    for (const auto& [name, planner] : s.by_planner) {
+      const auto& p = planner;  // clang 14 cannot capture a structured binding
       if (p.overall.trials == 0) continue;
       md << "\n### " << Md(name) << "\n\n";
       std::vector<std::string> head = {"scene"};
