@@ -9,24 +9,10 @@
 #include <string>
 
 #include "tests/test_data.h"
+#include "tests/tools/cli_run.h"
 
 namespace pb {
 namespace {
-
-struct CliRun {
-  int code;
-  std::string output;
-};
-
-CliRun Pickbench(const std::string& args) {
-  const std::string cmd = std::string(PICKBENCH_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
 
 TEST(PlannerCli, TrainAntipodalThenEvaluate) {
   const auto dir = testing::ScratchDir("planner_cli");

@@ -11,24 +11,10 @@
 #include "pipeline/core/file_io.h"
 #include "pipeline/pick/cell_file.h"
 #include "tests/test_data.h"
+#include "tests/tools/cli_run.h"
 
 namespace pb {
 namespace {
-
-struct CliRun {
-  int code;
-  std::string output;
-};
-
-CliRun Pickbench(const std::string& args) {
-  const std::string cmd = std::string(PICKBENCH_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
 
 // The default cell with a coarse grid and one simulated pick per map.
 std::string CoarseCell(const std::string& extra_rack = "") {
