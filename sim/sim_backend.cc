@@ -1,6 +1,7 @@
 #include "sim/sim_backend.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "pipeline/campaign/object_library.h"
 #include "pipeline/core/check.h"
@@ -134,12 +135,57 @@ class SimPickSession : public PickSession {
   std::unique_ptr<TrialRecorder> recorder_;
 };
 
+// The last scene an instance settled, for the next trial of the same seed (the other planners'
+// trials of that scene: the campaign hands them to the worker that settled it). A restored
+// state is the settled one bit for bit (SimSnapshot), so a trial's record does not depend on
+// whether its scene was settled or restored; a seed whose scene did not settle fails again
+// with the same error. One scene is kept: its mjData is the memory it costs.
+class SettledScenes {
+ public:
+  // Brings `state` to the settled scene of `seed` (the target is chosen afterwards from what
+  // the camera sees, sim/target_choice.h).
+  void Prepare(SimState& state, std::uint64_t seed) {
+    if (!last_ || last_->seed != seed) {
+      last_.reset();
+      Entry e;
+      e.seed = seed;
+      try {
+        PlaceAndSettle(state, seed);
+        e.snapshot = std::make_unique<SimSnapshot>(state);
+      } catch (const SceneNotSettledError& err) {
+        e.error = err.what();
+      } catch (const SimUnstableError& err) {
+        e.error = err.what();
+        e.unstable = true;
+      }
+      last_ = std::move(e);
+    } else if (last_->snapshot) {
+      state.Restore(*last_->snapshot);
+    }
+    if (!last_->snapshot) {
+      if (last_->unstable) throw SimUnstableError(last_->error);
+      throw SceneNotSettledError(last_->error);
+    }
+  }
+  void Clear() { last_.reset(); }
+
+ private:
+  struct Entry {
+    std::uint64_t seed = 0;
+    std::unique_ptr<SimSnapshot> snapshot;  // null when the scene did not settle
+    std::string error;
+    bool unstable = false;
+  };
+  std::optional<Entry> last_;
+};
+
 class SimSceneSession : public SceneSession {
  public:
-  SimSceneSession(std::shared_ptr<const SimScene> scene, Renderer& renderer, std::uint64_t seed)
+  SimSceneSession(std::shared_ptr<const SimScene> scene, Renderer& renderer, std::uint64_t seed,
+                  SettledScenes& settled)
       : scene_(scene), state_(scene), renderer_(renderer) {
     const double wall0 = WallSeconds();
-    PlaceAndSettle(state_, seed);
+    settled.Prepare(state_, seed);
     in_bin_.assign(scene_->objects().size(), true);
     std::vector<int> all(in_bin_.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
@@ -245,12 +291,13 @@ class SimBackendInstance : public BackendInstance {
       const Scenario s = ScenarioForSeed(scenario_, seed);
       if (const std::string key = ObjectsKey(s); key != objects_key_) {
         renderer_.reset();
+        settled_.Clear();
         scene_ = SimScene::Build(s);
         renderer_ = std::make_unique<Renderer>(*scene_);
         objects_key_ = key;
       }
     }
-    return std::make_unique<SimSceneSession>(scene_, *renderer_, seed);
+    return std::make_unique<SimSceneSession>(scene_, *renderer_, seed, settled_);
   }
 
  private:
@@ -263,6 +310,7 @@ class SimBackendInstance : public BackendInstance {
   std::shared_ptr<const SimScene> scene_;
   std::unique_ptr<Renderer> renderer_;
   std::string objects_key_;
+  SettledScenes settled_;
 };
 
 class SimBackend : public Backend {

@@ -11,24 +11,10 @@
 #include "pipeline/core/file_io.h"
 #include "pipeline/pick/cell_file.h"
 #include "tests/test_data.h"
+#include "tests/tools/cli_run.h"
 
 namespace pb {
 namespace {
-
-struct CliRun {
-  int code;
-  std::string output;
-};
-
-CliRun Pickbench(const std::string& args) {
-  const std::string cmd = std::string(PICKBENCH_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) out += buf;
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
 
 // The default cell with a coarse grid and one simulated pick per map.
 std::string CoarseCell(const std::string& extra_rack = "") {
@@ -65,6 +51,26 @@ TEST(ValidateCli, CoarseDefaultCellWritesMapsAndReportsAndExitsByTheTable) {
   ASSERT_EQ(j.at("sim_picks").size(), 1u);
   EXPECT_FALSE(j.at("sim_picks")[0].at("outcome").get<std::string>().empty());
   EXPECT_GT(j.at("maps")[0].at("pickable").get<double>(), 0.3);
+}
+
+// The maps run on --jobs threads and the simulated picks in --jobs worker processes: the
+// report's figures are the same for any count.
+TEST(ValidateCli, TheSameFiguresForAnyJobsCount) {
+  const auto dir = testing::ScratchDir("validate_cli_jobs");
+  std::string cell = CoarseCell();
+  const auto at = cell.find("sim_stride: 100");
+  ASSERT_NE(at, std::string::npos);
+  cell.replace(at, 15, "sim_stride: 2");  // 4 of the 4 x 4 grid's points
+  WriteFile(dir / "cell.yaml", cell);
+  std::vector<nlohmann::json> reports;
+  for (const char* jobs : {"1", "3"}) {
+    const CliRun r = Pickbench("validate " + (dir / "cell.yaml").string() + " --jobs " + jobs + " --out " +
+                               (dir / (std::string("out") + jobs)).string());
+    ASSERT_TRUE(r.code == 0 || r.code == 1) << r.output;
+    reports.push_back(Report(dir / (std::string("out") + jobs)));
+  }
+  ASSERT_EQ(reports[0].at("sim_picks").size(), 4u);
+  for (const char* key : {"maps", "sim_picks", "safety", "table"}) EXPECT_EQ(reports[0].at(key), reports[1].at(key)) << key;
 }
 
 TEST(ValidateCli, ACellTheArmCannotReachIsNoGo) {
