@@ -47,21 +47,13 @@ void CheckPlyHeader(std::string_view bytes, const std::string& what) {
   throw InputError(what + ": PLY header without end_header in its first 64 KiB");
 }
 
-MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const std::string& where,
-                        unsigned post_processing) {
-  const std::string what = where + ": mesh " + name;
-  CheckPlyHeader(bytes, what);
-  std::string hint = std::filesystem::path(name).extension().string();
-  if (!hint.empty()) hint.erase(0, 1);
-  for (char& c : hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  // Validation runs first, before the other steps read the indices.
-  MeshFile mesh(aiImportFileFromMemory(bytes.data(), static_cast<unsigned>(bytes.size()),
-                                       post_processing | aiProcess_ValidateDataStructure, hint.c_str()));
-  const aiScene* s = mesh.scene();
-  if (!s) {
-    const std::string why = aiGetErrorString();
-    throw InputError(what + ": cannot read: " + (why.empty() ? "assimp gave no reason" : why));
-  }
+namespace {
+
+// What every later step and the scene rely on: meshes with vertices and faces, finite
+// vertices, faces of at least one index, each naming a vertex of its mesh, and no polygon flag
+// without a polygon (assimp's triangulation asserts on that: a PLY face line that reads as no
+// index at all left a face of 0 indices and the flag set, and ended the process with SIGABRT).
+void CheckScene(const aiScene* s, const std::string& what) {
   if (s->mNumMeshes == 0 || !s->mMeshes) throw InputError(what + ": holds no mesh");
   std::size_t vertices = 0, faces = 0;
   for (unsigned m = 0; m < s->mNumMeshes; ++m) {
@@ -79,16 +71,48 @@ MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const s
         throw InputError(what + ": vertex " + std::to_string(v) + " of mesh " + std::to_string(m) +
                          " is not finite");
     }
+    bool polygon = false;
     for (unsigned f = 0; f < am->mNumFaces; ++f) {
       const aiFace& face = am->mFaces[f];
-      if (face.mNumIndices > 0 && !face.mIndices) throw InputError(what + ": face " + std::to_string(f) + " is malformed");
+      if (face.mNumIndices == 0 || !face.mIndices)
+        throw InputError(what + ": face " + std::to_string(f) + " of mesh " + std::to_string(m) +
+                         " has no vertex index");
+      polygon = polygon || face.mNumIndices > 3;
       for (unsigned k = 0; k < face.mNumIndices; ++k)
         if (face.mIndices[k] >= am->mNumVertices)
           throw InputError(what + ": face " + std::to_string(f) + " of mesh " + std::to_string(m) + " refers to vertex " +
                            std::to_string(face.mIndices[k]) + " of " + std::to_string(am->mNumVertices));
     }
+    if ((am->mPrimitiveTypes & aiPrimitiveType_POLYGON) && !polygon)
+      throw InputError(what + ": mesh " + std::to_string(m) + " is marked as holding polygons but has none");
   }
+}
+
+MeshFile Import(std::string_view bytes, const std::string& hint, unsigned flags, const std::string& what) {
+  MeshFile mesh(aiImportFileFromMemory(bytes.data(), static_cast<unsigned>(bytes.size()), flags, hint.c_str()));
+  if (!mesh.scene()) {
+    const std::string why = aiGetErrorString();
+    throw InputError(what + ": cannot read: " + (why.empty() ? "assimp gave no reason" : why));
+  }
+  CheckScene(mesh.scene(), what);
   return mesh;
+}
+
+}  // namespace
+
+MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const std::string& where,
+                        unsigned post_processing) {
+  const std::string what = where + ": mesh " + name;
+  CheckPlyHeader(bytes, what);
+  std::string hint = std::filesystem::path(name).extension().string();
+  if (!hint.empty()) hint.erase(0, 1);
+  for (char& c : hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  // The file as read, checked before any post-processing step reads its indices (assimp's
+  // own validation does not refuse everything its steps assert on); then read again with the
+  // steps asked for, and checked again.
+  MeshFile raw = Import(bytes, hint, aiProcess_ValidateDataStructure, what);
+  if ((post_processing & ~static_cast<unsigned>(aiProcess_ValidateDataStructure)) == 0) return raw;
+  return Import(bytes, hint, post_processing | aiProcess_ValidateDataStructure, what);
 }
 
 MeshFile ReadMeshFile(const std::filesystem::path& file, const std::string& where, unsigned post_processing) {

@@ -1,6 +1,10 @@
 #include "pipeline/core/config.h"
 
 #include <functional>
+#include <sstream>
+
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
 
 namespace pb {
 
@@ -83,17 +87,56 @@ void CheckNode(const YAML::Node& node, const std::filesystem::path& file, int de
   }
 }
 
+// Where each document of a YAML text starts, read by yaml-cpp's event parser. yaml-cpp 0.7's
+// LoadAll never ends on a token no rule takes (a ',' or ']' at the start of a line after a
+// block collection: " a: 0\n,"): each further call hands back an empty document at the same
+// place and LoadAll grows its list until memory runs out (fixed upstream after 0.7, not in
+// Debian 12). Here a document that starts where the one before it started is that stuck
+// token, reported as a syntax error at its place; the reading stops after `max_docs`.
+class DocumentStarts : public YAML::EventHandler {
+ public:
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& mark) override { starts.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+// The start of each document (at most max_docs); throws YAML::ParserException on a syntax
+// error, the stuck token included.
+std::vector<YAML::Mark> ReadDocumentStarts(const std::string& yaml_text, std::size_t max_docs) {
+  std::istringstream in(yaml_text);
+  YAML::Parser parser(in);
+  DocumentStarts docs;
+  while (docs.starts.size() < max_docs && parser.HandleNextDocument(docs)) {
+    const std::size_t n = docs.starts.size();
+    if (n >= 2 && docs.starts[n - 1].pos == docs.starts[n - 2].pos) {
+      const YAML::Mark at = docs.starts[n - 1];
+      const char c = at.pos >= 0 && static_cast<std::size_t>(at.pos) < yaml_text.size() ? yaml_text[at.pos] : '?';
+      throw YAML::ParserException(at, std::string("unexpected '") + c + "' where a value or key was expected");
+    }
+  }
+  return docs.starts;
+}
+
 }  // namespace
 
 YAML::Node ParseYamlText(const std::string& yaml_text, const std::filesystem::path& file) {
-  std::vector<YAML::Node> docs;
+  std::vector<YAML::Mark> starts;
+  YAML::Node root;
   try {
-    docs = YAML::LoadAll(yaml_text);
+    // Three documents at most: enough to tell a second document from a stuck token.
+    starts = ReadDocumentStarts(yaml_text, 3);
+    if (starts.size() == 1) root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     FailAt(file, e.mark, "YAML syntax error: " + e.msg);
   }
-  if (docs.size() > 1)
-    FailAt(file, docs[1].Mark(), "a second YAML document ('---'): a config file holds one");
+  if (starts.size() > 1) FailAt(file, starts[1], "a second YAML document ('---'): a config file holds one");
   // yaml-cpp ends a quoted scalar that is still open at the end of the file when a line break
   // comes before the end ('name: "abc' and a newline reads as "abc "); without the trailing
   // line breaks it reports the unterminated quote, so parse that once more when it matters.
@@ -101,7 +144,7 @@ YAML::Node ParseYamlText(const std::string& yaml_text, const std::filesystem::pa
       end != std::string::npos && end + 1 < yaml_text.size() &&
       yaml_text.find_first_of("\"'") != std::string::npos) {
     try {
-      YAML::LoadAll(yaml_text.substr(0, end + 1));
+      ReadDocumentStarts(yaml_text.substr(0, end + 1), 3);
     } catch (const YAML::Exception& e) {
       FailAt(file, e.mark,
              e.msg.find("EOF in scalar") != std::string::npos
@@ -109,10 +152,10 @@ YAML::Node ParseYamlText(const std::string& yaml_text, const std::filesystem::pa
                  : "YAML syntax error: " + e.msg);
     }
   }
-  if (docs.empty()) return YAML::Node();
+  if (starts.empty()) return YAML::Node();
   long visited = 0;
-  CheckNode(docs[0], file, 0, visited);
-  return docs[0];
+  CheckNode(root, file, 0, visited);
+  return root;
 }
 
 }  // namespace pb

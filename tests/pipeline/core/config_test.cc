@@ -130,7 +130,7 @@ TEST(Config, ErrorsNameFileLineKeyAndProblem) {
 
 TEST(Config, StrictYaml) {
   EXPECT_EQ(Error("count: 1\ncount: 2\n"), "t.yaml:2: duplicate key 'count'");
-  EXPECT_EQ(Error("count: 1\n---\ncount: 2\n"), "t.yaml:3: a second YAML document ('---'): a config file holds one");
+  EXPECT_EQ(Error("count: 1\n---\ncount: 2\n"), "t.yaml:2: a second YAML document ('---'): a config file holds one");
   EXPECT_EQ(Error("count: !weird 1\n"), "t.yaml:1: unknown YAML tag '!weird'");
   EXPECT_EQ(Error("? [a, b]\n: 1\n"), "t.yaml:1: a mapping key must be a plain name, not a list or mapping");
   EXPECT_NE(Error("count: [1\n").find("t.yaml:"), std::string::npos);
@@ -147,6 +147,19 @@ TEST(Config, AnUnterminatedQuoteAtTheEndOfTheFileIsAnError) {
             "t.yaml:2: YAML syntax error: a quoted string is not closed before the end of the file");
   EXPECT_EQ(Error("colour: \"green\"\ncount: 2\n"), "(no error)");
   EXPECT_EQ(Error("colour: \"green\"  # it's\n"), "(no error)");
+}
+
+// Issue 13, found by the libFuzzer campaign (fuzz.scenario, cell, suite, perception_suite and
+// camera_info; kept as tests/data/fuzz/<target>/refuse_stray_flow_token.yaml): yaml-cpp 0.7's
+// LoadAll never returned on a ',' at the start of a line after a block collection and grew past
+// 2 GB; now a syntax error at that place.
+TEST(Config, AStrayFlowTokenAfterABlockIsASyntaxErrorNotAHang) {
+  EXPECT_EQ(Error(" count: 1\n,"), "t.yaml:2: YAML syntax error: unexpected ',' where a value or key was expected");
+  EXPECT_EQ(Error(" [1]\n,\n"), "t.yaml:2: YAML syntax error: unexpected ',' where a value or key was expected");
+  EXPECT_EQ(Error(","), "t.yaml:1: YAML syntax error: unexpected ',' where a value or key was expected");
+  EXPECT_EQ(Error("count: 1\n---\n,\n"), "t.yaml:2: a second YAML document ('---'): a config file holds one");
+  EXPECT_EQ(Error("count: 2\ncolour: \"green\"\n,"), "t.yaml:3: YAML syntax error: end of map not found");
+  EXPECT_EQ(Error("count: 1\n...\n"), "(no error)");
 }
 
 TEST(Config, AnAliasBombIsRefusedInsteadOfExpanded) {
