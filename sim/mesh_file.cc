@@ -18,8 +18,10 @@ MeshFile::~MeshFile() {
 
 MeshFile::MeshFile(MeshFile&& other) noexcept : scene_(other.scene_) { other.scene_ = nullptr; }
 
-void CheckPlyHeader(std::string_view bytes, const std::string& what) {
-  if (bytes.substr(0, 4) != "ply\n" && bytes.substr(0, 5) != "ply\r\n") return;
+void CheckPlyHeader(std::string_view bytes, const std::string& what, bool named_ply) {
+  if (!named_ply && bytes.substr(0, 3) != "ply") return;
+  if (bytes.substr(0, 4) != "ply\n" && bytes.substr(0, 5) != "ply\r\n")
+    throw InputError(what + ": PLY file whose first line is not 'ply'");
   // The header is ASCII lines up to end_header, also in binary PLY files.
   const std::string_view header = bytes.substr(0, std::min<std::size_t>(bytes.size(), 1 << 16));
   std::size_t pos = 0;
@@ -103,10 +105,10 @@ MeshFile Import(std::string_view bytes, const std::string& hint, unsigned flags,
 MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const std::string& where,
                         unsigned post_processing) {
   const std::string what = where + ": mesh " + name;
-  CheckPlyHeader(bytes, what);
   std::string hint = std::filesystem::path(name).extension().string();
   if (!hint.empty()) hint.erase(0, 1);
   for (char& c : hint) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  CheckPlyHeader(bytes, what, hint == "ply");
   // The file as read, checked before any post-processing step reads its indices (assimp's
   // own validation does not refuse everything its steps assert on); then read again with the
   // steps asked for, and checked again.

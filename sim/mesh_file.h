@@ -47,8 +47,11 @@ MeshFile ReadMeshFile(const std::filesystem::path& file, const std::string& wher
 MeshFile ParseMeshBytes(std::string_view bytes, const std::string& name, const std::string& where,
                         unsigned post_processing);
 
-// The element counts a PLY header declares must be within the limits (assimp reserves memory
-// for them before it reads a vertex). Throws InputError; not a PLY: nothing to check.
-void CheckPlyHeader(std::string_view bytes, const std::string& what);
+// A PLY file (named .ply, or its bytes starting with "ply", as assimp picks its reader) must
+// start with the line "ply" and end its header within 64 KiB (assimp's PLY reader never
+// returned on "ply\x02ply..."), and the element counts it declares must be within the limits
+// (assimp reserves memory for them before it reads a vertex). Throws InputError; not a PLY:
+// nothing to check.
+void CheckPlyHeader(std::string_view bytes, const std::string& what, bool named_ply = false);
 
 }  // namespace pb

@@ -78,6 +78,29 @@ TEST(CellFile, BadCellsNameTheirFileLineAndKey) {
   }
 }
 
+// Issue 13, found by the libFuzzer campaign (fuzz.cell, kept as
+// tests/data/fuzz/cell/refuse_dh_not_ur_structure.yaml): a DH table without the UR structure
+// reached the IK's internal check (a CheckError, exit 1 with no file or key).
+TEST(CellFile, ADhTableWithoutTheUrStructureIsBadInputNamingItsKey) {
+  const auto dir = testing::ScratchDir("cell_dh");
+  Write(dir, "dh.yaml",
+        "robot:\n  dh:\n    alpha: [1.5707963267948966, 0.0, 0.0, 1.5707963267948966, -1.5707963269879466, 0.0]\n");
+  try {
+    LoadCell(dir / "dh.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "dh.yaml").string() + ":3: robot.dh.alpha: the closed-form IK needs the UR structure"),
+              std::string::npos) << m;
+  }
+  Write(dir, "d.yaml", "robot:\n  dh:\n    d: [0.1273, 0.01, 0.0, 0.163941, 0.1157, 0.0922]\n");
+  EXPECT_THROW(LoadCell(dir / "d.yaml"), InputError);
+  Write(dir, "a.yaml", "robot:\n  dh:\n    a: [0.0, 0.0, -0.5723, 0.0, 0.0, 0.0]\n");
+  EXPECT_THROW(LoadCell(dir / "a.yaml"), InputError);
+  Write(dir, "ok.yaml", "robot:\n  dh:\n    a: [0.0, -0.616, -0.5723, 0.0, 0.0, 0.0]\n");
+  EXPECT_NO_THROW(LoadCell(dir / "ok.yaml"));
+}
+
 TEST(CellFile, TheKinematicsTakeTheCellsDhTable) {
   CellConfig nominal;
   CellConfig calibrated;
