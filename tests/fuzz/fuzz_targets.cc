@@ -40,8 +40,23 @@ const std::filesystem::path& InputDir() {
   return dir;
 }
 
-std::filesystem::path AsFile(const std::uint8_t* data, std::size_t size, const std::string& name) {
-  const std::filesystem::path file = InputDir() / name;
+// A folder in the scratch folder that holds the repository's scenarios/ as links, so that a
+// suite or a perception suite written there finds the scenario, library and mesh files it
+// names, as it would in scenarios/ (the inputs never go into the source tree).
+const std::filesystem::path& ScenariosDir() {
+  static const std::filesystem::path dir = [] {
+    const std::filesystem::path d = InputDir() / "scenarios";
+    std::filesystem::create_directories(d);
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(PICKBENCH_SOURCE_DIR) / "scenarios"))
+      std::filesystem::create_symlink(e.path(), d / e.path().filename());
+    return d;
+  }();
+  return dir;
+}
+
+std::filesystem::path AsFile(const std::uint8_t* data, std::size_t size, const std::string& name,
+                             const std::filesystem::path& dir = InputDir()) {
+  const std::filesystem::path file = dir / name;
   std::ofstream(file, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
                                                                 static_cast<std::streamsize>(size));
   return file;
@@ -82,7 +97,7 @@ Outcome CellTarget(const std::uint8_t* data, std::size_t size) {
 
 Outcome SuiteTarget(const std::uint8_t* data, std::size_t size) {
   try {
-    ParseSuite(Text(data, size), InputDir() / "suite.yaml");
+    ParseSuite(Text(data, size), ScenariosDir() / "fuzz_suite.yaml");
     return Outcome::kAccepted;
   } catch (...) {
     return Classify();
@@ -91,7 +106,7 @@ Outcome SuiteTarget(const std::uint8_t* data, std::size_t size) {
 
 Outcome PerceptionSuiteTarget(const std::uint8_t* data, std::size_t size) {
   try {
-    LoadPerceptionSuite(AsFile(data, size, "perception_suite.yaml"));
+    LoadPerceptionSuite(AsFile(data, size, "fuzz_perception_suite.yaml", ScenariosDir()));
     return Outcome::kAccepted;
   } catch (...) {
     return Classify();
