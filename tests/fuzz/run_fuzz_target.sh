@@ -10,6 +10,12 @@ mkdir -p "$bin/fuzz_corpus/$target" "$bin/fuzz_artifacts/$target"
 export PICKBENCH_FUZZ_TARGET=$target
 # LeakSanitizer off: yaml-cpp and assimp keep static state until exit.
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
-exec "$fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+# The scratch files of the targets go to a folder of this run, removed here however the fuzzer
+# ends (a finding ends it without its own clean-up).
+scratch=$(mktemp -d "${TMPDIR:-/tmp}/pickbench_fuzz.XXXXXX")
+trap 'rm -rf "$scratch"' EXIT
+rc=0
+TMPDIR=$scratch "$fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
   -print_final_stats=1 -artifact_prefix="$bin/fuzz_artifacts/$target/" \
-  "$bin/fuzz_corpus/$target" "$src/tests/data/fuzz/$target"
+  "$bin/fuzz_corpus/$target" "$src/tests/data/fuzz/$target" || rc=$?
+exit "$rc"
