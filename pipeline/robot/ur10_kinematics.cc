@@ -85,15 +85,8 @@ void CheckInputs(const Eigen::Isometry3d& X_BF, const Ur10JointLimits& lim, cons
   }
   // The closed form below assumes the UR structure; another chain would get wrong answers
   // that FK verification would silently discard.
-  const double kEps = 1e-12;
-  const auto near = [&](double x, double v) { return std::abs(x - v) <= kEps; };
-  PB_CHECK(near(dh.a[0], 0) && near(dh.a[3], 0) && near(dh.a[4], 0) && near(dh.a[5], 0) &&
-               near(dh.d[1], 0) && near(dh.d[2], 0),
-           "DH set lacks the UR structure (a1 = a4 = a5 = a6 = 0, d2 = d3 = 0)");
-  PB_CHECK(near(dh.alpha[0], kPi / 2) && near(dh.alpha[1], 0) && near(dh.alpha[2], 0) &&
-               near(dh.alpha[3], kPi / 2) && near(dh.alpha[4], -kPi / 2) && near(dh.alpha[5], 0),
-           "DH alphas must be (pi/2, 0, 0, pi/2, -pi/2, 0)");
-  PB_CHECK(dh.a[1] != 0.0 && dh.a[2] != 0.0, "a2 = " << dh.a[1] << ", a3 = " << dh.a[2]);
+  const auto [key, need] = dh.UrStructureViolation();
+  PB_CHECK(key == nullptr, "DH set, " << key << ": " << need);
 }
 
 // All distinct closed-form solutions, angles in [-pi, pi], not yet FK-verified.

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "pipeline/core/config.h"
@@ -53,18 +54,27 @@ struct Ur10Dh {
     v("a", a, Between(-2.0, 2.0));
     v("alpha", alpha, Between(-4.0, 4.0));
   }
-  // A cell file that breaks the UR structure is bad input named by its key (Ur10IkAll checks
-  // the same as an invariant, to the same 1e-12).
-  void Validate(const ConfigCheck& c) const {
+  // The first part of the UR structure this set breaks, as {key, what the IK needs}, or
+  // {nullptr, nullptr} when it has the structure (to 1e-12). A cell file that breaks it is bad
+  // input named by its key (Validate); Ur10IkAll checks the same as an invariant.
+  std::pair<const char*, const char*> UrStructureViolation() const {
     const auto near = [](double x, double v) { return std::abs(x - v) <= 1e-12; };
-    c.Require(near(a[0], 0) && near(a[3], 0) && near(a[4], 0) && near(a[5], 0), "a",
-              "the closed-form IK needs the UR structure: a1 = a4 = a5 = a6 = 0");
-    c.Require(a[1] != 0.0 && a[2] != 0.0, "a", "the closed-form IK needs a2 and a3 other than 0");
-    c.Require(near(d[1], 0) && near(d[2], 0), "d", "the closed-form IK needs the UR structure: d2 = d3 = 0");
     const double h = std::numbers::pi / 2;
-    c.Require(near(alpha[0], h) && near(alpha[1], 0) && near(alpha[2], 0) && near(alpha[3], h) &&
-                  near(alpha[4], -h) && near(alpha[5], 0),
-              "alpha", "the closed-form IK needs the UR structure: (pi/2, 0, 0, pi/2, -pi/2, 0), pi/2 written as 1.5707963267948966");
+    if (!(near(a[0], 0) && near(a[3], 0) && near(a[4], 0) && near(a[5], 0)))
+      return {"a", "the closed-form IK needs the UR structure: a1 = a4 = a5 = a6 = 0"};
+    if (!(a[1] != 0.0 && a[2] != 0.0)) return {"a", "the closed-form IK needs a2 and a3 other than 0"};
+    if (!(near(d[1], 0) && near(d[2], 0)))
+      return {"d", "the closed-form IK needs the UR structure: d2 = d3 = 0"};
+    if (!(near(alpha[0], h) && near(alpha[1], 0) && near(alpha[2], 0) && near(alpha[3], h) &&
+          near(alpha[4], -h) && near(alpha[5], 0)))
+      return {"alpha",
+              "the closed-form IK needs the UR structure: (pi/2, 0, 0, pi/2, -pi/2, 0), pi/2 "
+              "written as 1.5707963267948966"};
+    return {nullptr, nullptr};
+  }
+  void Validate(const ConfigCheck& c) const {
+    const auto [key, need] = UrStructureViolation();
+    if (key != nullptr) c.Require(false, key, need);
   }
 };
 
