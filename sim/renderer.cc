@@ -41,6 +41,59 @@ struct Renderer::Impl {
     PB_CHECK(OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height),
              "OSMesaMakeCurrent failed");
   }
+  // Makes the context current and the scene of camera `camera_id` at the state's pose.
+  void UpdateScene(const SimState& state, int camera_id) {
+    const mjModel* m = state.model();
+    // mjv_updateScene only reads the data; MuJoCo's API takes it non-const.
+    mjData* d = const_cast<mjData*>(state.data());
+    PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
+    PB_CHECK(m->vis.global.offwidth == width && m->vis.global.offheight == height,
+             "renderer was made for another image size");
+    MakeCurrent();
+    cam.type = mjCAMERA_FIXED;
+    cam.fixedcamid = camera_id;
+    mjv_updateScene(m, d, &opt, nullptr, &cam, mjCAT_ALL, &scn);
+  }
+  // Segmentation pass into seg_raw: each visual geom drawn in the colour of its index in
+  // scn.geoms + 1.
+  void SegmentationPass() {
+    const mjrRect vp{0, 0, width, height};
+    scn.flags[mjRND_SEGMENT] = 1;
+    scn.flags[mjRND_IDCOLOR] = 1;
+    mjr_render(vp, &scn, &con);
+    mjr_readPixels(seg_raw.data(), nullptr, vp, &con);
+    scn.flags[mjRND_SEGMENT] = 0;
+    scn.flags[mjRND_IDCOLOR] = 0;
+  }
+  // The instance (scene object index + 1, 0 for the rest) of the segmentation pass's pixel i.
+  std::uint16_t Instance(const SimState& state, std::size_t i) const {
+    const int id = seg_raw[3 * i] + 256 * seg_raw[3 * i + 1] + 65536 * seg_raw[3 * i + 2];
+    if (id <= 0 || id - 1 >= scn.ngeom) return 0;
+    const mjvGeom& g = scn.geoms[id - 1];
+    if (g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= state.model()->ngeom) return 0;
+    return static_cast<std::uint16_t>(state.scene().geom_instance()[g.objid]);
+  }
+  // The pinhole intrinsics and X_BC of camera `camera_id` at the state's pose.
+  void CameraView(const SimState& state, int camera_id, CameraIntrinsics& K, Eigen::Isometry3d& X_BC) const {
+    const mjModel* m = state.model();
+    const mjData* d = state.data();
+    K.width = width;
+    K.height = height;
+    const double fovy = m->cam_fovy[camera_id] * M_PI / 180.0;
+    K.fy = height / 2.0 / std::tan(fovy / 2);
+    K.fx = K.fy;  // MuJoCo cameras have square pixels
+    K.cx = (width - 1) / 2.0;
+    K.cy = (height - 1) / 2.0;
+    const mjtNum* p = d->cam_xpos + 3 * camera_id;
+    const mjtNum* R = d->cam_xmat + 9 * camera_id;
+    Eigen::Matrix3d R_WM;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) R_WM(a, b) = R[3 * a + b];
+    // MuJoCo's camera looks along -z with y up; the optical frame is rotated by diag(1,-1,-1).
+    const Eigen::Isometry3d X_WC =
+        MakeIsometry(Eigen::Vector3d(p[0], p[1], p[2]), R_WM * Eigen::Vector3d(1, -1, -1).asDiagonal());
+    X_BC = state.scene().X_WB().inverse() * X_WC;
+  }
 };
 
 Renderer::Renderer(const SimScene& scene) : impl_(std::make_unique<Impl>()) {
@@ -84,17 +137,8 @@ RgbdFrame Renderer::Render(const SimState& state, int camera_id,
                            const std::vector<RenderLight>& lights) {
   Impl& s = *impl_;
   const mjModel* m = state.model();
-  // mjv_updateScene only reads the data; MuJoCo's API takes it non-const.
-  mjData* d = const_cast<mjData*>(state.data());
-  PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
-  PB_CHECK(m->vis.global.offwidth == s.width && m->vis.global.offheight == s.height,
-           "renderer was made for another image size");
-  s.MakeCurrent();
-  s.cam.type = mjCAMERA_FIXED;
-  s.cam.fixedcamid = camera_id;
+  s.UpdateScene(state, camera_id);
   const mjrRect vp{0, 0, s.width, s.height};
-
-  mjv_updateScene(m, d, &s.opt, nullptr, &s.cam, mjCAT_ALL, &s.scn);
   // Apply the varied lights: the headlight (ambient only) comes first when enabled.
   for (int i = 0, k = 0; i < s.scn.nlight; ++i) {
     if (s.scn.lights[i].headlight) continue;
@@ -110,14 +154,7 @@ RgbdFrame Renderer::Render(const SimState& state, int camera_id,
   s.scn.flags[mjRND_IDCOLOR] = 0;
   mjr_render(vp, &s.scn, &s.con);
   mjr_readPixels(s.rgb_raw.data(), s.depth_raw.data(), vp, &s.con);
-
-  // Segmentation pass: each visual geom drawn in the colour of its index in scn.geoms + 1.
-  s.scn.flags[mjRND_SEGMENT] = 1;
-  s.scn.flags[mjRND_IDCOLOR] = 1;
-  mjr_render(vp, &s.scn, &s.con);
-  mjr_readPixels(s.seg_raw.data(), nullptr, vp, &s.con);
-  s.scn.flags[mjRND_SEGMENT] = 0;
-  s.scn.flags[mjRND_IDCOLOR] = 0;
+  s.SegmentationPass();
 
   RgbdFrame f;
   f.rgb.create(s.height, s.width, CV_8UC3);
@@ -125,7 +162,6 @@ RgbdFrame Renderer::Render(const SimState& state, int camera_id,
   f.instance_mask.create(s.height, s.width, CV_16UC1);
   const double extent = m->stat.extent;
   const double znear = m->vis.map.znear * extent, zfar = m->vis.map.zfar * extent;
-  const auto& geom_instance = state.scene().geom_instance();
   const float kNaN = std::numeric_limits<float>::quiet_NaN();
   for (int r = 0; r < s.height; ++r) {
     // OpenGL rows run bottom-up.
@@ -139,37 +175,29 @@ RgbdFrame Renderer::Render(const SimState& state, int camera_id,
       const double db = s.depth_raw[i];
       // Metric depth from the depth buffer: z = znear / (1 - d (1 - znear / zfar)).
       dep[c] = db >= 1.0 ? kNaN : static_cast<float>(znear / (1.0 - db * (1.0 - znear / zfar)));
-      const int id = s.seg_raw[3 * i] + 256 * s.seg_raw[3 * i + 1] + 65536 * s.seg_raw[3 * i + 2];
-      std::uint16_t inst = 0;
-      if (id > 0 && id - 1 < s.scn.ngeom) {
-        const mjvGeom& g = s.scn.geoms[id - 1];
-        if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < m->ngeom)
-          inst = static_cast<std::uint16_t>(geom_instance[g.objid]);
-      }
-      ins[c] = inst;
+      ins[c] = s.Instance(state, i);
     }
   }
-
-  f.intrinsics.width = s.width;
-  f.intrinsics.height = s.height;
-  const double fovy = m->cam_fovy[camera_id] * M_PI / 180.0;
-  f.intrinsics.fy = s.height / 2.0 / std::tan(fovy / 2);
-  f.intrinsics.fx = f.intrinsics.fy;  // MuJoCo cameras have square pixels
-  f.intrinsics.cx = (s.width - 1) / 2.0;
-  f.intrinsics.cy = (s.height - 1) / 2.0;
-  const mjtNum* p = d->cam_xpos + 3 * camera_id;
-  const mjtNum* R = d->cam_xmat + 9 * camera_id;
-  Eigen::Matrix3d R_WM;
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) R_WM(a, b) = R[3 * a + b];
-  // MuJoCo's camera looks along -z with y up; the optical frame is rotated by diag(1,-1,-1).
-  const Eigen::Isometry3d X_WC =
-      MakeIsometry(Eigen::Vector3d(p[0], p[1], p[2]), R_WM * Eigen::Vector3d(1, -1, -1).asDiagonal());
-  f.X_BC = state.scene().X_WB().inverse() * X_WC;
+  s.CameraView(state, camera_id, f.intrinsics, f.X_BC);
   const char* name = mj_id2name(m, mjOBJ_CAMERA, camera_id);
   f.camera_name = name ? name : "camera" + std::to_string(camera_id);
-  f.stamp = d->time;
+  f.stamp = state.data()->time;
   return f;
+}
+
+Renderer::MaskView Renderer::RenderInstanceMask(const SimState& state, int camera_id) {
+  Impl& s = *impl_;
+  s.UpdateScene(state, camera_id);
+  s.SegmentationPass();
+  MaskView v;
+  v.instance_mask.create(s.height, s.width, CV_16UC1);
+  for (int r = 0; r < s.height; ++r) {
+    const int src_row = s.height - 1 - r;  // OpenGL rows run bottom-up
+    auto* ins = v.instance_mask.ptr<std::uint16_t>(r);
+    for (int c = 0; c < s.width; ++c) ins[c] = s.Instance(state, static_cast<std::size_t>(src_row) * s.width + c);
+  }
+  s.CameraView(state, camera_id, v.intrinsics, v.X_BC);
+  return v;
 }
 
 cv::Mat Renderer::RenderColour(const SimState& state, int camera_id, const std::vector<RenderLight>& lights,

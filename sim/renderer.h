@@ -35,6 +35,15 @@ class Renderer {
   // Renders camera `camera_id` (a MuJoCo camera id) of the current state: ideal depth (NaN
   // where nothing was hit within the far plane), instance mask from a segmentation pass.
   RgbdFrame Render(const SimState& state, int camera_id, const std::vector<RenderLight>& lights);
+  // The instance mask alone (CV_16UC1, as RgbdFrame::instance_mask) with the intrinsics and
+  // X_BC of camera `camera_id`: Render's segmentation pass without its colour pass (no lights,
+  // no shadows), for what only needs to know which object shows where (sim/target_choice.h).
+  struct MaskView {
+    cv::Mat instance_mask;
+    CameraIntrinsics intrinsics;
+    Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();
+  };
+  MaskView RenderInstanceMask(const SimState& state, int camera_id);
   // Colour only (RGB, CV_8UC3) at width x height, at most the scene's image size: one render
   // pass over fewer pixels, for the strips of a trial's grasp (sim/trial_recorder.h).
   cv::Mat RenderColour(const SimState& state, int camera_id, const std::vector<RenderLight>& lights, int width,

@@ -10,7 +10,7 @@ namespace pb {
 
 std::vector<ObjectVisibility> MeasureVisibility(const SimState& state, Renderer& renderer) {
   const SimScene& scene = state.scene();
-  const RgbdFrame frame = renderer.Render(state, scene.wrist_camera_id(), {});
+  const Renderer::MaskView frame = renderer.RenderInstanceMask(state, scene.wrist_camera_id());
   const CameraIntrinsics& K = frame.intrinsics;
   const Eigen::Isometry3d X_CW = (scene.X_WB() * frame.X_BC).inverse();
   const int n = static_cast<int>(scene.objects().size());

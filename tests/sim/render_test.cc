@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <set>
 
 #include "pipeline/core/point_cloud.h"
 #include "pipeline/core/random.h"
@@ -135,6 +137,30 @@ TEST(Render, MaskAgreesWithTruthBoxes) {
     EXPECT_LE(t.mask_box.v_max, t.projected_box.v_max + 1) << t.name;
   }
   EXPECT_GE(visible, 5);
+}
+
+// The mask-only render (target choice) is Render's mask: the same pixels, intrinsics and
+// camera pose, in a cluttered scene where objects hide each other.
+TEST(Render, InstanceMaskAloneEqualsTheFullRendersMask) {
+  const Scenario s = LoadScenario(testing::RepoPath("scenarios/clutter.yaml"));
+  const Rendered r = RenderScenario(s, s.seed, false);
+  Renderer renderer(*r.scene);
+  const Renderer::MaskView v = renderer.RenderInstanceMask(*r.state, r.scene->wrist_camera_id());
+  ASSERT_EQ(v.instance_mask.size(), r.frame.instance_mask.size());
+  ASSERT_EQ(v.instance_mask.type(), CV_16UC1);
+  EXPECT_EQ(cv::countNonZero(v.instance_mask != r.frame.instance_mask), 0);
+  std::set<int> ids;
+  for (int y = 0; y < v.instance_mask.rows; ++y)
+    for (int x = 0; x < v.instance_mask.cols; ++x) ids.insert(v.instance_mask.at<std::uint16_t>(y, x));
+  EXPECT_GE(ids.size(), 6u);  // the background and at least five objects
+  EXPECT_EQ(v.intrinsics.fx, r.frame.intrinsics.fx);
+  EXPECT_EQ(v.intrinsics.cx, r.frame.intrinsics.cx);
+  EXPECT_EQ(v.intrinsics.width, r.frame.intrinsics.width);
+  EXPECT_TRUE(v.X_BC.isApprox(r.frame.X_BC, 1e-12));
+  // A mask render between two full renders leaves the next full render as it was.
+  std::mt19937_64 lights = DeriveRng(s.seed, RngStream::kLights);
+  const RgbdFrame again = renderer.Render(*r.state, r.scene->wrist_camera_id(), VaryLights(s, lights));
+  EXPECT_EQ(std::memcmp(again.rgb.data, r.frame.rgb.data, again.rgb.total() * again.rgb.elemSize()), 0);
 }
 
 TEST(Render, SameSeedSameImages) {
