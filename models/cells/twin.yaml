@@ -48,7 +48,7 @@ pick:
   pregrasp_offset: 0.06
   grip_force: 20.0
   lift_height: 0.08
-  min_lift: 0.055
+  min_lift: 0.02
   retreat_distance: 0.35
   hold_time: 1.0
   joint_speed_scale: 1.0

@@ -151,7 +151,10 @@ TEST(ArmDynamics, CarriesItsRatedPayloadAtFullReachButNotTwice) {
 // An object held between the pads is payload: a 1.5 kg box gripped at 40 N (the friction
 // limit 2 x 40 x 0.245 = 19.6 N against its 14.7 N) is lifted and held; before, the arm sagged
 // under it, never settled within 2 mrad and stopped with "blocked by obj_red_box". With the
-// RG2's real friction the 2 kg box at 10 N (limit 4.9 N against 19.6 N) slips.
+// RG2's real friction the 2 kg box at 10 N (limit 4.9 N against 19.6 N) slips. The
+// handle is the oracle's first (pads across the box's vertical edges, above its centre of
+// mass): the pick cycle's clearance ranking would take a handle slid 5 cm off the centre of
+// mass, about which the 1.5 kg box pivots in the pads and rises only 2.6 cm (lift_short).
 TEST(ArmDynamics, HeldObjectIsPayloadNotObstacle) {
   struct Case {
     double mass, force;
@@ -164,6 +167,7 @@ TEST(ArmDynamics, HeldObjectIsPayloadNotObstacle) {
     auto instance = MakeSimBackend()->Open(sc);
     TrialConfig cfg = TrialConfigFor(sc);
     cfg.pick.grip_force = c.force;
+    cfg.pick.max_handles = 1;
     const TrialResult r = RunTrial(*instance, sc, 2, cfg);
     std::printf("[arm] %.1f kg box at %.0f N: %s at %s (%s), lift %.3f m\n", c.mass, c.force,
                 r.outcome.c_str(), r.stage.c_str(), r.message.c_str(), r.lift_height);

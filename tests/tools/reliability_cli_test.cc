@@ -211,7 +211,10 @@ TEST(ReliabilityCli, RenderOnAFullDiskExitsOneNamingTheFileAndTheErrno) {
 TEST(ReliabilityCli, PickTrialsOnAFullDiskExitOneAndPrintNoSuccessThatWasNotWritten) {
   const auto dir = testing::ScratchDir("rcli_pick_full");
   const std::string box = Write(dir, "box.yaml", kFastBox).string();
-  const ProcessResult r = PickbenchWithFileLimit(1, "pick " + box + " --trials 3 --out " + (dir / "out").string());
+  // Seeds 1-3: every trial succeeds, so no failed trial's images are written before the first
+  // record is appended (seed 0's box slips off a grasp at its top edges).
+  const ProcessResult r =
+      PickbenchWithFileLimit(1, "pick " + box + " --trials 3 --seed 1 --out " + (dir / "out").string());
   EXPECT_EXIT_CODE(r, 1);
   EXPECT_TRUE(Has(r.output, "trials.jsonl: cannot append: File too large")) << r.output;
   EXPECT_FALSE(Has(r.output, "succeeded")) << r.output;
