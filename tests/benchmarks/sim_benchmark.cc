@@ -60,6 +60,17 @@ void BM_RenderColour(benchmark::State& st) {
 }
 BENCHMARK(BM_RenderColour)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
+// The segmentation pass alone (the target choice's instance mask), 640 x 480.
+void BM_RenderInstanceMask(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  Renderer renderer(*c.scene);
+  for (auto _ : st) {
+    Renderer::MaskView v = renderer.RenderInstanceMask(*c.state, c.scene->wrist_camera_id());
+    benchmark::DoNotOptimize(v.instance_mask.data);
+  }
+}
+BENCHMARK(BM_RenderInstanceMask)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
 void BM_KinectNoise(benchmark::State& st) {
   Clutter& c = SettledClutter();
   Renderer renderer(*c.scene);
