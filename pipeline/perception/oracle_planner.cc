@@ -42,7 +42,15 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
   constexpr double kFloorClearance = 0.004;  // m, lowest point of a finger above the bin floor
   const Eigen::Isometry3d X_NB = cell_.X_BN.inverse();
   const Eigen::Matrix3d R_NB = X_NB.linear();
-  int too_wide = 0, too_thin = 0, too_low = 0, generated = 0;
+  // The pads hold little torque about the closing axis (two small friction patches): a grasp
+  // whose closing axis passes beside the centre of mass lets the object pivot between the
+  // pads as it rises (lying cans taken 4.2 cm from their centre in 3 of 3 such trials: slipped
+  // or lift_short). kMaxPivotTorque bounds the weight's torque about the closing axis: 0.05 N m
+  // is 2 cm for a 0.25 kg bottle, 1 cm for a 0.5 kg box, about 0.34 cm at 1.5 kg.
+  constexpr double kMaxPivotTorque = 0.05;  // N m
+  constexpr double kAlwaysHeldArm = 0.01;   // m: no lighter rule than this for heavy objects
+  const double max_arm = std::max(kAlwaysHeldArm, kMaxPivotTorque / (std::max(o.mass, 1e-3) * 9.81));
+  int too_wide = 0, too_thin = 0, too_low = 0, off_centre = 0, generated = 0;
   auto add_base = [&](const Eigen::Vector3d& d, const Eigen::Vector3d& c, double width, double depth,
                       double extent_m) {
     if (width > max_width) {
@@ -140,6 +148,13 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
           ++too_low;
           continue;
         }
+        // The weight's lever about the closing axis: the centre of mass beside the axis,
+        // measured across it in the horizontal plane.
+        const Eigen::Vector3d r = X_BO.translation() - h.X_BT.translation();
+        if (std::abs(b.c.dot(r.cross(up_B))) > max_arm) {
+          ++off_centre;
+          continue;
+        }
         h.width = b.width;
         h.score = a.dot(preferred) - 0.2 * std::abs(b.c.dot(up_B)) + 2.0 * (up * m).dot(up_B);
         h.shape = res.detected_shape;
@@ -158,6 +173,9 @@ PlanResult OraclePlanner::Plan(const RgbdFrame& /*frame*/, const std::string& ta
     } else if (generated > 0 && too_low == generated) {
       res.failure_class = "too_small";
       res.reason = "target '" + target + "' is too low to grasp: in every direction a pad would reach the bin floor";
+    } else if (off_centre > 0 && too_low + off_centre == generated) {
+      res.reason = "every grasp of target '" + target + "' that clears the bin floor passes more than " +
+                   std::to_string(max_arm * 1000) + " mm beside its centre of mass: it would pivot between the pads";
     } else if (bases.empty() && too_thin > 0) {
       res.failure_class = "too_small";
       res.reason = "target '" + target + "' is thinner than the pads can hold in every direction";

@@ -8,6 +8,8 @@
 
 #include "pipeline/campaign/trial.h"
 #include "pipeline/perception/oracle_planner.h"
+#include "pipeline/core/pose.h"
+#include "pipeline/pick/cell_file.h"
 #include "sim/scene.h"
 #include "sim/sim_backend.h"
 #include "tests/test_data.h"
@@ -22,6 +24,53 @@ Scenario ScenarioOf(const std::string& name) {
 TrialResult RunOnce(const Scenario& s, std::uint64_t seed, const TrialConfig& cfg) {
   auto instance = MakeSimBackend()->Open(s);
   return RunTrial(*instance, s, seed, cfg);
+}
+
+class FixedTruth : public Truth {
+ public:
+  explicit FixedTruth(std::vector<TrueObject> objects) : objects_(std::move(objects)) {}
+  std::vector<TrueObject> Objects() const override { return objects_; }
+
+ private:
+  std::vector<TrueObject> objects_;
+};
+
+// The oracle's closing axis passes near the centre of mass: before, a lying can was taken
+// 4.2 cm from its centre first (the slide towards an end), and it pivoted between the pads
+// (slipped or lift_short in 3 of 3 such trials). The lever of the weight about the closing axis
+// stays within 0.05 N m / (m g), and at least 1 cm for heavy objects.
+TEST(Pick, OracleKeepsTheClosingAxisNearTheCentreOfMass) {
+  const PickCell cell = MakePickCell(LoadCell(testing::RepoPath("models/cells/default.yaml")));
+  const Eigen::Vector3d up_B = cell.X_BN.linear().col(2);
+  for (const double mass : {0.35, 1.5}) {
+    SCOPED_TRACE(mass);
+    TrueObject can;
+    can.name = "can";
+    can.shape = Shape::kCylinder;
+    can.radius = 0.033;
+    can.height = 0.14;
+    can.size = Eigen::Vector3d(0.066, 0.066, 0.14);
+    can.mass = mass;
+    // Lying across the bin (its axis along the bin's y), in the middle of the floor (N: origin at
+    // the floor's centre).
+    can.X_BO = cell.X_BN * MakeIsometry(Eigen::Vector3d(0.0, 0.0, 0.033),
+                                        Eigen::Matrix3d(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX())));
+    const FixedTruth truth({can});
+    OraclePlanner oracle(truth, cell);
+    std::mt19937_64 rng(1);
+    const PlanResult plan = oracle.Plan(RgbdFrame{}, "can", GripperSpec{}, rng);
+    ASSERT_FALSE(plan.handles.empty()) << plan.reason;
+    const double max_arm = std::max(0.01, 0.05 / (mass * 9.81));
+    double nearest = 1.0;
+    for (const GraspHandle& h : plan.handles) {
+      const Eigen::Vector3d c = h.X_BT.linear().col(1);  // the closing axis
+      const Eigen::Vector3d r = can.X_BO.translation() - h.X_BT.translation();
+      const double arm = std::abs(c.dot(r.cross(up_B)));
+      EXPECT_LE(arm, max_arm + 1e-9);
+      nearest = std::min(nearest, arm);
+    }
+    EXPECT_LT(nearest, 1e-6);  // grasps through the centre are among them
+  }
 }
 
 // One seeded trial per shape, each object placed where the arm can reach it.
