@@ -46,20 +46,10 @@ PlanResult AntipodalSegmentsPlanner::Plan(const RgbdFrame& frame, const std::str
   PlanResult out;
   debug_ = AntipodalSegmentsDebug{};
   StageClock clock(&out);
-  if (const std::string bad = FrameProblem(frame); !bad.empty()) {
-    out.target_detected = false;
-    out.reason = "bad frame: " + bad;
-    return out;
-  }
-  const DetectResult det = detector_->Detect(frame, target, rng);
-  clock.Mark("detector");
-  if (!det.detection) {
-    out.target_detected = false;
-    out.reason = "not detected: " + det.reason;
-    return out;
-  }
-  debug_.detection = det.detection;
-  const cv::Rect box = det.detection->box;
+  const std::optional<Detection> detection = DetectOrSayWhy(frame, target, *detector_, rng, clock, out);
+  if (!detection) return out;
+  debug_.detection = detection;
+  const cv::Rect box = detection->box;
 
   // Sections III-IV: hole filling and graph segmentation of the crop.
   const cv::Rect crop = AntipodalCrop(box, config_, frame.depth.cols, frame.depth.rows);

@@ -44,6 +44,22 @@ std::string FrameProblem(const RgbdFrame& frame) {
   return "";
 }
 
+std::optional<Detection> DetectOrSayWhy(const RgbdFrame& frame, const std::string& target, Detector& detector,
+                                        std::mt19937_64& rng, StageClock& clock, PlanResult& out) {
+  if (const std::string bad = FrameProblem(frame); !bad.empty()) {
+    out.target_detected = false;
+    out.reason = "bad frame: " + bad;
+    return std::nullopt;
+  }
+  DetectResult det = detector.Detect(frame, target, rng);
+  clock.Mark("detector");
+  if (!det.detection) {
+    out.target_detected = false;
+    out.reason = "not detected: " + det.reason;
+  }
+  return std::move(det.detection);
+}
+
 SceneCloud LocalScene(const SceneCloud& scene, const Eigen::Vector3d& centre_B, double radius) {
   PB_CHECK(radius > 0.0, "LocalScene: radius = " << radius);
   SceneCloud out;

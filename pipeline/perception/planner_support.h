@@ -1,16 +1,19 @@
 // Small pieces the seed planners (quadric_handles, antipodal_segments, +refine) share: a stage
-// clock for PlanResult::stage_seconds, the check that a frame can be planned on at all, and
-// organised points of a pixel rectangle.
+// clock for PlanResult::stage_seconds, the check that a frame can be planned on at all and the
+// detector step after it, and organised points of a pixel rectangle.
 //
 // Frames and units: camera optical frame C unless a name says B (robot base), metres, seconds.
 #pragma once
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <optional>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "pipeline/perception/detector.h"
 #include "pipeline/perception/handle_search.h"
 #include "pipeline/perception/planner.h"
 #include "pipeline/core/rgbd_frame.h"
@@ -33,6 +36,12 @@ class StageClock {
 // types (depth not CV_32FC1, rgb not CV_8UC3) throw pb::InputError naming the camera, as
 // elsewhere in the pipeline: those are programming errors of a camera backend, not data.
 std::string FrameProblem(const RgbdFrame& frame);
+
+// The first step of a seed planner: a frame with a FrameProblem is "bad frame: ...", then the
+// detector (stage "detector" on `clock`); either way without a detection `out` says why
+// (target_detected false, reason) and the result is empty.
+std::optional<Detection> DetectOrSayWhy(const RgbdFrame& frame, const std::string& target, Detector& detector,
+                                        std::mt19937_64& rng, StageClock& clock, PlanResult& out);
 
 // The valid points (camera frame C) of the pixels of `rect` (clipped to the frame), with
 // their frame-wide pixel indices v * width + u, every `stride`-th pixel in u and v.

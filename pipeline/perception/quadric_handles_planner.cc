@@ -34,22 +34,12 @@ PlanResult QuadricHandlesPlanner::Plan(const RgbdFrame& frame, const std::string
   PlanResult out;
   debug_ = QuadricHandlesDebug{};
   StageClock clock(&out);
-  if (const std::string bad = FrameProblem(frame); !bad.empty()) {
-    out.target_detected = false;
-    out.reason = "bad frame: " + bad;
-    return out;
-  }
-  const DetectResult det = detector_->Detect(frame, target, rng);
-  clock.Mark("detector");
-  if (!det.detection) {
-    out.target_detected = false;
-    out.reason = "not detected: " + det.reason;
-    return out;
-  }
-  debug_.detection = det.detection;
+  const std::optional<Detection> detection = DetectOrSayWhy(frame, target, *detector_, rng, clock, out);
+  if (!detection) return out;
+  debug_.detection = detection;
 
   // Steps 1-5: shells in the box.
-  debug_.shells = SearchShells(frame, det.detection->box, gripper.finger_thickness,
+  debug_.shells = SearchShells(frame, detection->box, gripper.finger_thickness,
                                gripper.finger_width, gripper.max_opening, config_.shells, rng);
   clock.Mark("shells");
   if (debug_.shells.shells.empty()) {
