@@ -15,13 +15,12 @@
 
 namespace pb::testing {
 
-ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,
-                         const std::vector<std::string>& env) {
-  ProcessResult r;
+SpawnedChild SpawnWithOutput(const std::vector<std::string>& argv, const std::vector<std::string>& env) {
+  SpawnedChild c;
   int out[2];
   if (::pipe2(out, O_CLOEXEC) != 0) {
-    r.output = std::string("pipe: ") + std::strerror(errno);
-    return r;
+    c.error = std::string("pipe: ") + std::strerror(errno);
+    return c;
   }
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -41,10 +40,10 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,
   envp.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) {
-    r.output = std::string("fork: ") + std::strerror(errno);
+    c.error = std::string("fork: ") + std::strerror(errno);
     ::close(out[0]);
     ::close(out[1]);
-    return r;
+    return c;
   }
   if (pid == 0) {
     ::dup2(out[1], STDOUT_FILENO);
@@ -55,6 +54,21 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,
     ::_exit(127);
   }
   ::close(out[1]);
+  c.pid = pid;
+  c.out = out[0];
+  return c;
+}
+
+ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,
+                         const std::vector<std::string>& env) {
+  ProcessResult r;
+  const SpawnedChild child = SpawnWithOutput(argv, env);
+  if (child.pid <= 0) {
+    r.output = child.error;
+    return r;
+  }
+  const pid_t pid = child.pid;
+  const int fd = child.out;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   char buf[4096];
   for (;;) {
@@ -66,15 +80,15 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,
       r.timed_out = true;
       break;
     }
-    pollfd p{out[0], POLLIN, 0};
+    pollfd p{fd, POLLIN, 0};
     const int n = ::poll(&p, 1, static_cast<int>(std::min<long long>(left, 100)));
     if (n > 0) {
-      const ssize_t got = ::read(out[0], buf, sizeof(buf));
+      const ssize_t got = ::read(fd, buf, sizeof(buf));
       if (got <= 0) break;  // the child closed its output
       r.output.append(buf, static_cast<std::size_t>(got));
     }
   }
-  ::close(out[0]);
+  ::close(fd);
   int status = 0;
   // The output is closed; wait for the exit, still bounded by the timeout.
   while (::waitpid(pid, &status, WNOHANG) == 0) {

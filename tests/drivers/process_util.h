@@ -1,7 +1,10 @@
 // Test helpers for the driver tests: running an external program (fork + exec, stdout and
-// stderr captured through a pipe, stopped by its pid with SIGKILL if it outlives the timeout)
-// and scratch folders that are removed when the test ends.
+// stderr captured through a pipe, stopped by its pid with SIGKILL if it outlives the timeout;
+// the start alone for tests/twin/background_process.h) and scratch folders that are removed
+// when the test ends.
 #pragma once
+
+#include <sys/types.h>
 
 #include <filesystem>
 #include <string>
@@ -14,6 +17,16 @@ struct ProcessResult {
   bool timed_out = false;  // killed by pid after the timeout
   std::string output;      // stdout and stderr
 };
+
+// A child started with fork + exec, its stdout and stderr into the pipe whose read end is
+// `out` (argv[0] looked up on PATH, `env` entries "NAME=value" added to the environment). When
+// it could not start, pid is -1, `error` says why and no pipe is left open.
+struct SpawnedChild {
+  pid_t pid = -1;
+  int out = -1;
+  std::string error;
+};
+SpawnedChild SpawnWithOutput(const std::vector<std::string>& argv, const std::vector<std::string>& env = {});
 
 // argv[0] is looked up on PATH. `env` entries ("NAME=value") are added to the environment.
 ProcessResult RunProcess(const std::vector<std::string>& argv, double timeout_s,

@@ -1,56 +1,26 @@
 #include "tests/twin/background_process.h"
 
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
-#include <cstring>
 
-extern char** environ;
+#include "tests/drivers/process_util.h"
 
 namespace pb::testing {
 
 BackgroundProcess::BackgroundProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env) {
-  int out[2];
-  if (::pipe2(out, O_CLOEXEC) != 0) {
-    output_ = std::string("pipe: ") + std::strerror(errno);
+  const SpawnedChild child = SpawnWithOutput(argv, env);
+  if (child.pid <= 0) {
+    output_ = child.error;
     eof_ = true;
     return;
   }
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  std::vector<std::string> env_strings;
-  for (char** e = environ; *e != nullptr; ++e) {
-    const std::string entry(*e);
-    const std::string name = entry.substr(0, entry.find('='));
-    bool replaced = false;
-    for (const auto& x : env) replaced = replaced || x.substr(0, x.find('=')) == name;
-    if (!replaced) env_strings.push_back(entry);
-  }
-  env_strings.insert(env_strings.end(), env.begin(), env.end());
-  std::vector<char*> envp;
-  for (auto& e : env_strings) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  pid_ = ::fork();
-  if (pid_ == 0) {
-    ::dup2(out[1], STDOUT_FILENO);
-    ::dup2(out[1], STDERR_FILENO);
-    ::execvpe(args[0], args.data(), envp.data());
-    const char msg[] = "exec failed\n";
-    [[maybe_unused]] ssize_t n = ::write(STDERR_FILENO, msg, sizeof(msg) - 1);
-    ::_exit(127);
-  }
-  ::close(out[1]);
-  out_ = out[0];
-  if (pid_ < 0) {
-    output_ = std::string("fork: ") + std::strerror(errno);
-    eof_ = true;
-    return;
-  }
+  pid_ = child.pid;
+  out_ = child.out;
   reader_ = std::thread([this] {
     char buf[4096];
     for (;;) {
