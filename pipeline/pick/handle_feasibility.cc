@@ -407,18 +407,26 @@ HandlePlan PlanHandle(const GraspHandle& h, const Ur10Joints& q_now, const PickC
     // Lift straight up as far as the bin above allows (down to min_lift), retreat until the
     // held object has left the bin, then rise outside to the planned lift.
     std::string lift_reason;
+    // A straight line with the target held, at the lift speed, checked with the held object;
+    // empty (lift_reason says why) when it cannot be planned or is not clear.
+    auto held_line = [&](const Ur10Joints& from, const Eigen::Isometry3d& X_BF_goal,
+                         const char* what) -> std::optional<JointTrajectory> {
+      CartesianPlan m = PlanCartesianLine(from, X_BF_goal, jl, LineLimits(cfg.lift_speed), cell.robot.dh);
+      if (!m.ok) {
+        lift_reason = std::string(what) + ": " + m.reason;
+        return std::nullopt;
+      }
+      if (auto c = ck.Along(m.trajectory, h.width, true, true, what); !c.empty()) {
+        lift_reason = c;
+        return std::nullopt;
+      }
+      return std::move(m.trajectory);
+    };
     for (double lift = cfg.lift_height; lift >= cfg.min_lift - 1e-9; lift -= 0.01) {
       Eigen::Isometry3d X_BF_lift = X_BF;
       X_BF_lift.translation() += lift * up_B;
-      CartesianPlan l = PlanCartesianLine(q_grasp, X_BF_lift, jl, LineLimits(cfg.lift_speed), cell.robot.dh);
-      if (!l.ok) {
-        lift_reason = "lift: " + l.reason;
-        continue;
-      }
-      if (auto c = ck.Along(l.trajectory, h.width, true, true, "lift"); !c.empty()) {
-        lift_reason = c;
-        continue;
-      }
+      const std::optional<JointTrajectory> l = held_line(q_grasp, X_BF_lift, "lift");
+      if (!l) continue;
       // How far out: the held object's far end past the lip's front by retreat_margin.
       const CollisionPrimitive held_B = ck.holding.parts.back().geometry.Transformed(X_BF_lift);
       double far_x = -1e9;
@@ -434,32 +442,17 @@ HandlePlan PlanHandle(const GraspHandle& h, const Ur10Joints& q_now, const PickC
       const double retreat = std::max(cfg.retreat_distance, far_x - lip_front_x + cfg.retreat_margin);
       Eigen::Isometry3d X_BF_out = X_BF_lift;
       X_BF_out.translation() += retreat * out_B;
-      CartesianPlan r = PlanCartesianLine(l.trajectory.end(), X_BF_out, jl, LineLimits(cfg.lift_speed), cell.robot.dh);
-      if (!r.ok) {
-        lift_reason = "retreat: " + r.reason;
-        continue;
-      }
-      if (auto c = ck.Along(r.trajectory, h.width, true, true, "retreat"); !c.empty()) {
-        lift_reason = c;
-        continue;
-      }
-      JointTrajectory retreat_traj = r.trajectory;
+      std::optional<JointTrajectory> retreat_traj = held_line(l->end(), X_BF_out, "retreat");
+      if (!retreat_traj) continue;
       if (cfg.lift_height - lift > 1e-4) {
         Eigen::Isometry3d X_BF_up = X_BF_out;
         X_BF_up.translation() += (cfg.lift_height - lift) * up_B;
-        CartesianPlan u = PlanCartesianLine(r.trajectory.end(), X_BF_up, jl, LineLimits(cfg.lift_speed), cell.robot.dh);
-        if (!u.ok) {
-          lift_reason = "rise after the retreat: " + u.reason;
-          continue;
-        }
-        if (auto c = ck.Along(u.trajectory, h.width, true, true, "rise after the retreat"); !c.empty()) {
-          lift_reason = c;
-          continue;
-        }
-        retreat_traj.Append(u.trajectory);
+        const std::optional<JointTrajectory> u = held_line(retreat_traj->end(), X_BF_up, "rise after the retreat");
+        if (!u) continue;
+        retreat_traj->Append(*u);
       }
-      p.lift = l.trajectory;
-      p.retreat = retreat_traj;
+      p.lift = *l;
+      p.retreat = *retreat_traj;
       p.lift_height = cfg.lift_height;
       p.bin_lift = lift;
       return p;
