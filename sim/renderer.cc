@@ -36,6 +36,38 @@ struct Renderer::Impl {
   mjrContext con;
   std::vector<unsigned char> rgb_raw, seg_raw;
   std::vector<float> depth_raw;
+  // The scene's visual model and, when it is not the physics model, its data: the physics
+  // state's body, camera, light and site poses, and every geom placed on its body from them.
+  const mjModel* vm = nullptr;
+  mjData* vd = nullptr;
+
+  // The data to draw the state from: the state's own when the models are one, else vd.
+  mjData* Pose(const SimState& state) {
+    const mjModel* m = state.model();
+    // mjv_updateScene only reads the data; MuJoCo's API takes it non-const.
+    mjData* d = const_cast<mjData*>(state.data());
+    if (!vd) return d;
+    PB_CHECK(state.scene().visual_model() == vm, "renderer was made for another scene");
+    auto copy = [](mjtNum* to, const mjtNum* from, int n) { std::memcpy(to, from, sizeof(mjtNum) * n); };
+    vd->time = d->time;
+    copy(vd->qpos, d->qpos, m->nq);
+    copy(vd->xpos, d->xpos, 3 * m->nbody);
+    copy(vd->xquat, d->xquat, 4 * m->nbody);
+    copy(vd->xmat, d->xmat, 9 * m->nbody);
+    copy(vd->xipos, d->xipos, 3 * m->nbody);
+    copy(vd->ximat, d->ximat, 9 * m->nbody);
+    copy(vd->cam_xpos, d->cam_xpos, 3 * m->ncam);
+    copy(vd->cam_xmat, d->cam_xmat, 9 * m->ncam);
+    copy(vd->light_xpos, d->light_xpos, 3 * m->nlight);
+    copy(vd->light_xdir, d->light_xdir, 3 * m->nlight);
+    copy(vd->site_xpos, d->site_xpos, 3 * m->nsite);
+    copy(vd->site_xmat, d->site_xmat, 9 * m->nsite);
+    // Each geom on its body, as mj_kinematics places the physics model's geoms.
+    for (int g = 0; g < vm->ngeom; ++g)
+      mj_local2Global(vd, vd->geom_xpos + 3 * g, vd->geom_xmat + 9 * g, vm->geom_pos + 3 * g, vm->geom_quat + 4 * g,
+                      vm->geom_bodyid[g], vm->geom_sameframe[g]);
+    return vd;
+  }
 
   void MakeCurrent() {
     PB_CHECK(OSMesaMakeCurrent(osmesa, buffer.data(), GL_UNSIGNED_BYTE, width, height),
@@ -43,16 +75,14 @@ struct Renderer::Impl {
   }
   // Makes the context current and the scene of camera `camera_id` at the state's pose.
   void UpdateScene(const SimState& state, int camera_id) {
-    const mjModel* m = state.model();
-    // mjv_updateScene only reads the data; MuJoCo's API takes it non-const.
-    mjData* d = const_cast<mjData*>(state.data());
-    PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
-    PB_CHECK(m->vis.global.offwidth == width && m->vis.global.offheight == height,
+    PB_CHECK(camera_id >= 0 && camera_id < vm->ncam, "no camera with id " << camera_id);
+    PB_CHECK(vm->vis.global.offwidth == width && vm->vis.global.offheight == height,
              "renderer was made for another image size");
+    mjData* d = Pose(state);
     MakeCurrent();
     cam.type = mjCAMERA_FIXED;
     cam.fixedcamid = camera_id;
-    mjv_updateScene(m, d, &opt, nullptr, &cam, mjCAT_ALL, &scn);
+    mjv_updateScene(vm, d, &opt, nullptr, &cam, mjCAT_ALL, &scn);
   }
   // Segmentation pass into seg_raw: each visual geom drawn in the colour of its index in
   // scn.geoms + 1.
@@ -70,8 +100,8 @@ struct Renderer::Impl {
     const int id = seg_raw[3 * i] + 256 * seg_raw[3 * i + 1] + 65536 * seg_raw[3 * i + 2];
     if (id <= 0 || id - 1 >= scn.ngeom) return 0;
     const mjvGeom& g = scn.geoms[id - 1];
-    if (g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= state.model()->ngeom) return 0;
-    return static_cast<std::uint16_t>(state.scene().geom_instance()[g.objid]);
+    if (g.objtype != mjOBJ_GEOM || g.objid < 0 || g.objid >= vm->ngeom) return 0;
+    return static_cast<std::uint16_t>(state.scene().visual_geom_instance()[g.objid]);
   }
   // The pinhole intrinsics and X_BC of camera `camera_id` at the state's pose.
   void CameraView(const SimState& state, int camera_id, CameraIntrinsics& K, Eigen::Isometry3d& X_BC) const {
@@ -97,8 +127,13 @@ struct Renderer::Impl {
 };
 
 Renderer::Renderer(const SimScene& scene) : impl_(std::make_unique<Impl>()) {
-  const mjModel* m = scene.model();
+  const mjModel* m = scene.visual_model();
   Impl& s = *impl_;
+  s.vm = m;
+  if (m != scene.model()) {
+    s.vd = mj_makeData(m);
+    PB_CHECK(s.vd != nullptr, "mj_makeData failed for the visual model");
+  }
   s.width = m->vis.global.offwidth;
   s.height = m->vis.global.offheight;
   s.osmesa = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
@@ -131,12 +166,13 @@ Renderer::~Renderer() {
     mjv_freeScene(&impl_->scn);
     OSMesaDestroyContext(impl_->osmesa);
   }
+  if (impl_->vd) mj_deleteData(impl_->vd);
 }
 
 RgbdFrame Renderer::Render(const SimState& state, int camera_id,
                            const std::vector<RenderLight>& lights) {
   Impl& s = *impl_;
-  const mjModel* m = state.model();
+  const mjModel* m = s.vm;
   s.UpdateScene(state, camera_id);
   const mjrRect vp{0, 0, s.width, s.height};
   // Apply the varied lights: the headlight (ambient only) comes first when enabled.
@@ -203,16 +239,10 @@ Renderer::MaskView Renderer::RenderInstanceMask(const SimState& state, int camer
 cv::Mat Renderer::RenderColour(const SimState& state, int camera_id, const std::vector<RenderLight>& lights,
                                int width, int height) {
   Impl& s = *impl_;
-  const mjModel* m = state.model();
-  mjData* d = const_cast<mjData*>(state.data());
-  PB_CHECK(camera_id >= 0 && camera_id < m->ncam, "no camera with id " << camera_id);
   PB_CHECK(width >= 1 && height >= 1 && width <= s.width && height <= s.height,
            "colour render of " << width << "x" << height << " exceeds " << s.width << "x" << s.height);
-  s.MakeCurrent();
-  s.cam.type = mjCAMERA_FIXED;
-  s.cam.fixedcamid = camera_id;
+  s.UpdateScene(state, camera_id);
   const mjrRect vp{0, 0, width, height};
-  mjv_updateScene(m, d, &s.opt, nullptr, &s.cam, mjCAT_ALL, &s.scn);
   for (int i = 0, k = 0; i < s.scn.nlight; ++i) {
     if (s.scn.lights[i].headlight) continue;
     if (k < static_cast<int>(lights.size()))

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -170,6 +171,56 @@ Eigen::Vector3d ObjectParkingSpot(const SimScene& scene, std::size_t i) {
   return p;
 }
 
+// The geoms of `m` that are only seen: no contact type or affinity, in no contact pair, named
+// (an unnamed one cannot be found again in the text and stays).
+std::set<std::string> DisplayOnlyGeoms(const mjModel* m) {
+  std::vector<bool> paired(m->ngeom, false);
+  for (int p = 0; p < m->npair; ++p) paired[m->pair_geom1[p]] = paired[m->pair_geom2[p]] = true;
+  std::set<std::string> names;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = m->names + m->name_geomadr[g];
+    if (m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0 && !paired[g] && *name) names.insert(name);
+  }
+  return names;
+}
+
+// Removes the geoms named in `names` from `parent` and every body below it.
+void RemoveGeoms(XMLElement* parent, const std::set<std::string>& names) {
+  if (!parent) return;
+  for (XMLElement* e = parent->FirstChildElement(); e;) {
+    XMLElement* next = e->NextSiblingElement();
+    const char* name = e->Attribute("name");
+    if (std::strcmp(e->Name(), "geom") == 0 && name && names.count(name))
+      parent->DeleteChild(e);
+    else if (std::strcmp(e->Name(), "body") == 0)
+      RemoveGeoms(e, names);
+    e = next;
+  }
+}
+
+// True when models a and b have the same bodies, joints, actuators, contact pairs and
+// equality constraints with the same numbers: what mj_step reads but the geoms.
+bool SameDynamics(const mjModel* a, const mjModel* b) {
+  auto same = [](const auto* x, const auto* y, int n) { return n == 0 || std::memcmp(x, y, sizeof(*x) * n) == 0; };
+  if (a->nq != b->nq || a->nv != b->nv || a->nu != b->nu || a->na != b->na || a->nbody != b->nbody ||
+      a->njnt != b->njnt || a->npair != b->npair || a->nexclude != b->nexclude || a->neq != b->neq ||
+      a->ntendon != b->ntendon || a->nsite != b->nsite || a->ncam != b->ncam || a->nlight != b->nlight ||
+      a->nmocap != b->nmocap || a->nsensor != b->nsensor)
+    return false;
+  const int nb = a->nbody;
+  return same(a->body_mass, b->body_mass, nb) && same(a->body_inertia, b->body_inertia, 3 * nb) &&
+         same(a->body_ipos, b->body_ipos, 3 * nb) && same(a->body_iquat, b->body_iquat, 4 * nb) &&
+         same(a->body_pos, b->body_pos, 3 * nb) && same(a->body_quat, b->body_quat, 4 * nb) &&
+         same(a->body_parentid, b->body_parentid, nb) && same(a->body_weldid, b->body_weldid, nb) &&
+         same(a->body_subtreemass, b->body_subtreemass, nb) && same(a->qpos0, b->qpos0, a->nq) &&
+         same(a->dof_armature, b->dof_armature, a->nv) && same(a->dof_damping, b->dof_damping, a->nv) &&
+         same(a->dof_invweight0, b->dof_invweight0, a->nv) && same(a->jnt_type, b->jnt_type, a->njnt) &&
+         same(a->actuator_gainprm, b->actuator_gainprm, mjNGAIN * a->nu) &&
+         same(a->actuator_biasprm, b->actuator_biasprm, mjNBIAS * a->nu) &&
+         std::memcmp(&a->opt, &b->opt, sizeof a->opt) == 0 && a->stat.meaninertia == b->stat.meaninertia &&
+         a->stat.meanmass == b->stat.meanmass && a->stat.extent == b->stat.extent;
+}
+
 }  // namespace
 
 bool BinGeometry::Contains(const Eigen::Vector3d& p_W, double tol) const {
@@ -191,7 +242,8 @@ int MujocoWarningCount() { return g_warning_count.load(); }
 void ResetMujocoWarningCountForTest(int count) { g_warning_count = count; }
 
 SimScene::~SimScene() {
-  if (model_) mj_deleteModel(model_);
+  if (model_ && model_ != visual_model_) mj_deleteModel(model_);
+  if (visual_model_) mj_deleteModel(visual_model_);
 }
 
 int SimScene::ObjectIndex(const std::string& name) const {
@@ -200,7 +252,7 @@ int SimScene::ObjectIndex(const std::string& name) const {
   return -1;
 }
 
-std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
+std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc, SceneGeoms geoms) {
   InstallMujocoHandlers();
   std::shared_ptr<SimScene> scene(new SimScene());
   scene->scenario_ = sc;
@@ -522,26 +574,52 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   scene->xml_ = printer.CStr();
 
   // --- compile from a virtual file system: the XML and the generated files ---
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  auto add_file = [&](const std::string& name, const void* data, std::size_t size) {
-    PB_CHECK(mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(size)) == 0,
-             "cannot add " << name << " to the MuJoCo VFS");
-    const int k = mj_findFileVFS(vfs.get(), name.c_str());
-    std::memcpy(vfs->filedata[k], data, size);
+  // nullptr and `error` set when MuJoCo refuses the text.
+  auto compile = [&](const std::string& xml, std::string& error) -> mjModel* {
+    auto vfs = std::make_unique<mjVFS>();
+    mj_defaultVFS(vfs.get());
+    auto add_file = [&](const std::string& name, const void* data, std::size_t size) {
+      PB_CHECK(mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(size)) == 0,
+               "cannot add " << name << " to the MuJoCo VFS");
+      const int k = mj_findFileVFS(vfs.get(), name.c_str());
+      std::memcpy(vfs->filedata[k], data, size);
+    };
+    add_file("scene.xml", xml.data(), xml.size());
+    for (const auto& [name, bytes] : scene->files_) add_file(name, bytes.data(), bytes.size());
+    char text[1024] = "";
+    mjModel* model = mj_loadXML("scene.xml", vfs.get(), text, sizeof text);
+    mj_deleteVFS(vfs.get());
+    error = text;
+    return model;
   };
-  add_file("scene.xml", scene->xml_.data(), scene->xml_.size());
-  for (const auto& [name, bytes] : scene->files_) add_file(name, bytes.data(), bytes.size());
-  char error[1024] = "";
-  scene->model_ = mj_loadXML("scene.xml", vfs.get(), error, sizeof error);
-  mj_deleteVFS(vfs.get());
-  if (!scene->model_ && std::strstr(error, "could not create mjData"))
+  std::string error;
+  scene->visual_model_ = compile(scene->xml_, error);
+  if (!scene->visual_model_ && error.find("could not create mjData") != std::string::npos)
     throw InputError(sc.Where("objects") + ": MuJoCo cannot allocate the simulation buffers for " +
                      std::to_string(n_obj) + " objects (nconmax " +
                      std::to_string(kNconmaxBase + kNconmaxPerObject * n_obj) + ", njmax " +
                      std::to_string(kNjmaxBase + kNjmaxPerObject * n_obj) + "): out of memory? (" + error + ")");
-  if (!scene->model_)
+  if (!scene->visual_model_)
     throw InputError(sc.file.string() + ": the assembled scene does not compile: " + error);
+  // The physics model: the same scene without the geoms that are only seen (sim/scene.h).
+  scene->model_ = scene->visual_model_;
+  if (geoms == SceneGeoms::kPhysicsWithoutDisplayOnly) {
+    const std::set<std::string> display_only = DisplayOnlyGeoms(scene->visual_model_);
+    if (!display_only.empty()) {
+      RemoveGeoms(doc.RootElement()->FirstChildElement("worldbody"), display_only);
+      tinyxml2::XMLPrinter physics_printer;
+      doc.Print(&physics_printer);
+      std::string physics_error;
+      mjModel* physics = compile(physics_printer.CStr(), physics_error);
+      // Kept only when the two models simulate alike (same bodies, masses, inertias, joints,
+      // actuators, pairs); else, say for a model file whose visual geoms carry mass, the scene
+      // simulates the whole model as before.
+      if (physics && SameDynamics(scene->visual_model_, physics))
+        scene->model_ = physics;
+      else if (physics)
+        mj_deleteModel(physics);
+    }
+  }
   const mjModel* m = scene->model_;
 
   // --- ids the rest of the harness needs ---
@@ -561,16 +639,20 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
   scene->wrist_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kWristCameraName);
   scene->fixed_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kFixedCameraName);
   scene->record_camera_id_ = mj_name2id(m, mjOBJ_CAMERA, kRecordCameraName);
+  const mjModel* vm = scene->visual_model_;
   scene->geom_instance_.assign(m->ngeom, 0);
+  scene->visual_geom_instance_.assign(vm->ngeom, 0);
   for (std::size_t i = 0; i < scene->objects_.size(); ++i) {
     SceneObject& so = scene->objects_[i];
     so.body_id = mj_name2id(m, mjOBJ_BODY, ("obj_" + so.name).c_str());
-    so.geom_id = mj_name2id(m, mjOBJ_GEOM, ("obj_" + so.name).c_str());
+    so.geom_id = mj_name2id(vm, mjOBJ_GEOM, ("obj_" + so.name).c_str());
     const int jid = m->body_jntadr[so.body_id];
     so.qpos_adr = m->jnt_qposadr[jid];
     so.dof_adr = m->jnt_dofadr[jid];
     for (int g = 0; g < m->ngeom; ++g)
       if (m->geom_bodyid[g] == so.body_id) scene->geom_instance_[g] = static_cast<int>(i) + 1;
+    for (int g = 0; g < vm->ngeom; ++g)
+      if (vm->geom_bodyid[g] == so.body_id) scene->visual_geom_instance_[g] = static_cast<int>(i) + 1;
     // Surface points in the body frame: corners, rims, a sphere sampling or mesh vertices.
     const Eigen::Vector3d h = so.size / 2;
     switch (so.shape) {
@@ -599,13 +681,13 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc) {
           so.hull_points = std::move(so.hull_points_override);
           break;
         }
-        const int mid = m->geom_dataid[so.geom_id];
-        const Eigen::Vector3d gp(m->geom_pos[3 * so.geom_id], m->geom_pos[3 * so.geom_id + 1],
-                                 m->geom_pos[3 * so.geom_id + 2]);
-        const Eigen::Quaterniond gq(m->geom_quat[4 * so.geom_id], m->geom_quat[4 * so.geom_id + 1],
-                                    m->geom_quat[4 * so.geom_id + 2], m->geom_quat[4 * so.geom_id + 3]);
-        for (int v = 0; v < m->mesh_vertnum[mid]; ++v) {
-          const float* p = m->mesh_vert + 3 * (m->mesh_vertadr[mid] + v);
+        const int mid = vm->geom_dataid[so.geom_id];
+        const Eigen::Vector3d gp(vm->geom_pos[3 * so.geom_id], vm->geom_pos[3 * so.geom_id + 1],
+                                 vm->geom_pos[3 * so.geom_id + 2]);
+        const Eigen::Quaterniond gq(vm->geom_quat[4 * so.geom_id], vm->geom_quat[4 * so.geom_id + 1],
+                                    vm->geom_quat[4 * so.geom_id + 2], vm->geom_quat[4 * so.geom_id + 3]);
+        for (int v = 0; v < vm->mesh_vertnum[mid]; ++v) {
+          const float* p = vm->mesh_vert + 3 * (vm->mesh_vertadr[mid] + v);
           so.hull_points.push_back(gp + gq * Eigen::Vector3d(p[0], p[1], p[2]));
         }
         break;

@@ -34,8 +34,8 @@ struct SceneObject {
   double height = 0;                               // cylinder (m)
   double bounding_radius = 0;                      // m, about the body origin
   double mass = 0;                                 // kg
-  int body_id = -1;
-  int geom_id = -1;
+  int body_id = -1;   // the same in model() and visual_model()
+  int geom_id = -1;   // the geom named obj_<name> in visual_model() (for a mesh its visual geom)
   int qpos_adr = -1;  // free joint: 7 qpos (x y z qw qx qy qz)
   int dof_adr = -1;   // free joint: 6 dofs
   std::vector<Eigen::Vector3d> hull_points;  // points on the surface in the body frame (for image boxes)
@@ -52,16 +52,36 @@ inline constexpr const char* kWristCameraName = "wrist_camera";
 inline constexpr const char* kFixedCameraName = "fixed_camera";
 inline constexpr const char* kRecordCameraName = "record_camera";
 
+// Which geoms the physics model keeps (SimScene::model()).
+enum class SceneGeoms {
+  // Not the geoms that are only seen (no contact type or affinity, in no contact pair): the
+  // default. MuJoCo 2.2.2's collision pass visits every geom pair of two bodies whose bounds
+  // overlap, seen-only geoms included, and the UR10's and the RG2's 42 visual geoms made it
+  // about twice as dear (sim/README.md, "Two models").
+  kPhysicsWithoutDisplayOnly,
+  // Every geom, as the scene's XML: the physics model is the visual model (for the tests that
+  // compare the two).
+  kAll,
+};
+
 class SimScene {
  public:
   // Assembles and compiles the scene. Throws InputError (bad scenario, missing mesh, a model
   // file that does not compile) naming what and where.
-  static std::shared_ptr<const SimScene> Build(const Scenario& scenario);
+  static std::shared_ptr<const SimScene> Build(const Scenario& scenario,
+                                               SceneGeoms geoms = SceneGeoms::kPhysicsWithoutDisplayOnly);
   ~SimScene();
   SimScene(const SimScene&) = delete;
   SimScene& operator=(const SimScene&) = delete;
 
+  // The physics model: what SimState steps. Its bodies, joints, actuators, cameras, lights,
+  // sites and contact pairs are the visual model's, in the same order; it lacks the geoms that
+  // are only seen, and so its geom ids are its own.
   const mjModel* model() const { return model_; }
+  // The whole scene as xml() says, seen-only geoms included: what the renderer and the 3D view
+  // draw, with the body poses of a state of model() (sim/renderer.h). The same pointer as
+  // model() when nothing was left out.
+  const mjModel* visual_model() const { return visual_model_; }
   const Scenario& scenario() const { return scenario_; }
   // The assembled MJCF text and the generated files (meshes, textures) it refers to by
   // relative path; written out together it loads in any MuJoCo 2.2.2 tool.
@@ -70,8 +90,10 @@ class SimScene {
 
   const std::vector<SceneObject>& objects() const { return objects_; }
   int ObjectIndex(const std::string& name) const;  // -1 when absent
-  // Instance id per geom (object index + 1, 0 for everything else), for the mask.
+  // Instance id per geom of model() (object index + 1, 0 for everything else), for contacts.
   const std::vector<int>& geom_instance() const { return geom_instance_; }
+  // The same per geom of visual_model(), for the mask and the 3D view.
+  const std::vector<int>& visual_geom_instance() const { return visual_geom_instance_; }
 
   const BinGeometry& bin() const { return bin_; }
   const Eigen::Isometry3d& X_WB() const { return X_WB_; }  // robot base in the world
@@ -95,10 +117,11 @@ class SimScene {
   SimScene() = default;
   Scenario scenario_;
   mjModel* model_ = nullptr;
+  mjModel* visual_model_ = nullptr;
   std::string xml_;
   std::map<std::string, std::vector<unsigned char>> files_;
   std::vector<SceneObject> objects_;
-  std::vector<int> geom_instance_;
+  std::vector<int> geom_instance_, visual_geom_instance_;
   BinGeometry bin_;
   Eigen::Isometry3d X_WB_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FC_ = Eigen::Isometry3d::Identity();

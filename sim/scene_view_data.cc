@@ -34,33 +34,36 @@ ViewRecorder::ViewRecorder(const SimState& state, double rate_hz) : period_(1.0 
     moving[b] = m->body_rootid[b] == robot_root || (m->body_jntnum[b] > 0 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE);
   nlohmann::json geoms = nlohmann::json::array();
   static const char* kTypes[] = {"plane", "hfield", "sphere", "capsule", "ellipsoid", "cylinder", "box", "mesh"};
-  for (int g = 0; g < m->ngeom; ++g) {
-    if (m->geom_group[g] > 2) continue;  // collision parts and hidden planes
-    const int type = m->geom_type[g];
+  // The geoms as drawn: the visual model's (the physics model leaves out the seen-only ones);
+  // its bodies are the physics model's.
+  const mjModel* vm = scene.visual_model();
+  for (int g = 0; g < vm->ngeom; ++g) {
+    if (vm->geom_group[g] > 2) continue;  // collision parts and hidden planes
+    const int type = vm->geom_type[g];
     if (type == mjGEOM_HFIELD || type < 0 || type > mjGEOM_MESH) continue;
-    const float* rgba = m->geom_matid[g] >= 0 ? m->mat_rgba + 4 * m->geom_matid[g] : m->geom_rgba + 4 * g;
+    const float* rgba = vm->geom_matid[g] >= 0 ? vm->mat_rgba + 4 * vm->geom_matid[g] : vm->geom_rgba + 4 * g;
     // A textured object is drawn in its scenario colour (the page has no textures).
     float object_rgba[4];
-    if (const int inst = scene.geom_instance()[g]; inst > 0 && m->geom_matid[g] >= 0 && m->mat_texid[m->geom_matid[g]] >= 0) {
+    if (const int inst = scene.visual_geom_instance()[g]; inst > 0 && vm->geom_matid[g] >= 0 && vm->mat_texid[vm->geom_matid[g]] >= 0) {
       const Eigen::Vector3d& c = scene.scenario().objects.at(inst - 1).color;
       object_rgba[0] = static_cast<float>(c.x()), object_rgba[1] = static_cast<float>(c.y());
       object_rgba[2] = static_cast<float>(c.z()), object_rgba[3] = 1.0f;
       rgba = object_rgba;
     }
     if (rgba[3] <= 0.01f) continue;
-    const int body = m->geom_bodyid[g];
+    const int body = vm->geom_bodyid[g];
     used[body] = true;
-    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-    nlohmann::json j = {{"type", kTypes[type]}, {"body", body}, {"size", Arr(m->geom_size + 3 * g, 3)},
-                        {"pos", Arr(m->geom_pos + 3 * g, 3)}, {"quat", Arr(m->geom_quat + 4 * g, 4)},
+    const char* name = mj_id2name(vm, mjOBJ_GEOM, g);
+    nlohmann::json j = {{"type", kTypes[type]}, {"body", body}, {"size", Arr(vm->geom_size + 3 * g, 3)},
+                        {"pos", Arr(vm->geom_pos + 3 * g, 3)}, {"quat", Arr(vm->geom_quat + 4 * g, 4)},
                         {"rgba", Arr(rgba, 4)}, {"name", name ? name : ""},
-                        {"instance", scene.geom_instance()[g]}};
+                        {"instance", scene.visual_geom_instance()[g]}};
     if (type == mjGEOM_MESH) {
-      const int mesh = m->geom_dataid[g];
-      j["v"] = Arr(m->mesh_vert + 3 * m->mesh_vertadr[mesh], 3 * m->mesh_vertnum[mesh]);
+      const int mesh = vm->geom_dataid[g];
+      j["v"] = Arr(vm->mesh_vert + 3 * vm->mesh_vertadr[mesh], 3 * vm->mesh_vertnum[mesh]);
       nlohmann::json f = nlohmann::json::array();
-      const int* face = m->mesh_face + 3 * m->mesh_faceadr[mesh];
-      for (int k = 0; k < 3 * m->mesh_facenum[mesh]; ++k) f.push_back(face[k]);
+      const int* face = vm->mesh_face + 3 * vm->mesh_faceadr[mesh];
+      for (int k = 0; k < 3 * vm->mesh_facenum[mesh]; ++k) f.push_back(face[k]);
       j["f"] = f;
     }
     geoms.push_back(std::move(j));

@@ -106,11 +106,16 @@ objects: {from: household, names: [mug, tape_roll, bracket], pick: all}
 )", dir / "meshes.yaml");
   ASSERT_EQ(sc.objects.size(), 3u);
   auto scene = SimScene::Build(sc);
-  // One visual geom and one colliding geom per piece, every one of them the object's instance.
-  const mjModel* m = scene->model();
+  // One visual geom and one colliding geom per piece, every one of them the object's instance;
+  // the physics model has the colliding ones only.
+  const mjModel* vm = scene->visual_model();
   int mug_geoms = 0;
-  for (int g = 0; g < m->ngeom; ++g) mug_geoms += scene->geom_instance()[g] == 1;
+  for (int g = 0; g < vm->ngeom; ++g) mug_geoms += scene->visual_geom_instance()[g] == 1;
   EXPECT_EQ(mug_geoms, 1 + 12 + 1 + 4);  // visual, wall sectors, bottom, handle sectors
+  const mjModel* m = scene->model();
+  int mug_colliders = 0;
+  for (int g = 0; g < m->ngeom; ++g) mug_colliders += scene->geom_instance()[g] == 1;
+  EXPECT_EQ(mug_colliders, 12 + 1 + 4);
   SimState state(scene);
   PlaceAndSettle(state, 3);
   Renderer renderer(*scene);
