@@ -20,8 +20,8 @@ namespace {
 struct Clutter {
   std::shared_ptr<const SimScene> scene;
   std::unique_ptr<SimState> state;
-  Clutter() {
-    scene = SimScene::Build(LoadScenario(testing::RepoPath("scenarios/clutter.yaml")));
+  explicit Clutter(SceneGeoms geoms = SceneGeoms::kPhysicsWithoutDisplayOnly) {
+    scene = SimScene::Build(LoadScenario(testing::RepoPath("scenarios/clutter.yaml")), geoms);
     state = std::make_unique<SimState>(scene);
     PlaceAndSettle(*state, scene->scenario().seed);
   }
@@ -60,6 +60,20 @@ void BM_RenderColour(benchmark::State& st) {
 }
 BENCHMARK(BM_RenderColour)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
+// One tile of a trial's grasp strip: colour only, 320 x 240, from the recording camera (the
+// trial recorder renders four and the frame after the lift at full size).
+void BM_RenderStripTile(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  Renderer renderer(*c.scene);
+  std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
+  const auto lights = VaryLights(c.scene->scenario(), rng);
+  for (auto _ : st) {
+    cv::Mat rgb = renderer.RenderColour(*c.state, c.scene->record_camera_id(), lights, 320, 240);
+    benchmark::DoNotOptimize(rgb.data);
+  }
+}
+BENCHMARK(BM_RenderStripTile)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
 // The segmentation pass alone (the target choice's instance mask), 640 x 480.
 void BM_RenderInstanceMask(benchmark::State& st) {
   Clutter& c = SettledClutter();
@@ -90,19 +104,33 @@ void BM_MjStepClutter(benchmark::State& st) {
   for (auto _ : st) c.state->Step(1);
   st.counters["nbody"] = c.scene->model()->nbody;
   st.counters["ncon"] = c.state->data()->ncon;
+  st.counters["ngeom"] = c.scene->model()->ngeom;
 }
 BENCHMARK(BM_MjStepClutter)->Unit(benchmark::kMicrosecond);
 
+// The same with the seen-only geoms in the physics model (as before the scene's two models).
+void BM_MjStepClutterWholeModel(benchmark::State& st) {
+  static Clutter c(SceneGeoms::kAll);
+  for (auto _ : st) c.state->Step(1);
+  st.counters["ncon"] = c.state->data()->ncon;
+  st.counters["ngeom"] = c.scene->model()->ngeom;
+}
+BENCHMARK(BM_MjStepClutterWholeModel)->Unit(benchmark::kMicrosecond);
+
 // One step of a single object in the bin (the arm at rest, the box on the floor).
-void BM_MjStepSingleBox(benchmark::State& st) {
-  static const std::shared_ptr<const SimScene> scene =
-      SimScene::Build(LoadScenario(testing::RepoPath("scenarios/single_box.yaml")));
+void MjStepSingleBox(benchmark::State& st, SceneGeoms geoms) {
+  const std::shared_ptr<const SimScene> scene =
+      SimScene::Build(LoadScenario(testing::RepoPath("scenarios/single_box.yaml")), geoms);
   SimState state(scene);
   PlaceAndSettle(state, scene->scenario().seed);
   for (auto _ : st) state.Step(1);
   st.counters["ncon"] = state.data()->ncon;
+  st.counters["ngeom"] = scene->model()->ngeom;
 }
+void BM_MjStepSingleBox(benchmark::State& st) { MjStepSingleBox(st, SceneGeoms::kPhysicsWithoutDisplayOnly); }
 BENCHMARK(BM_MjStepSingleBox)->Unit(benchmark::kMicrosecond);
+void BM_MjStepSingleBoxWholeModel(benchmark::State& st) { MjStepSingleBox(st, SceneGeoms::kAll); }
+BENCHMARK(BM_MjStepSingleBoxWholeModel)->Unit(benchmark::kMicrosecond);
 
 void BM_DropAndSettleClutter(benchmark::State& st) {
   Clutter& c = SettledClutter();
