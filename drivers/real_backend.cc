@@ -604,7 +604,7 @@ void WriteDryRun(const std::filesystem::path& dir, const std::vector<PlannedMoti
                  const PickCycleResult& cycle, const PickCell& cell) {
   CreateDirectories(dir);
   nlohmann::json summary = nlohmann::json::array();
-  const double tcp = Rg2TcpDepth(cycle.chosen ? cycle.chosen->width : cell.gripper.max_opening);
+  const double tcp = cell.gripper.TcpDepth(cycle.chosen ? cycle.chosen->width : cell.gripper.max_opening);
   std::vector<std::vector<Eigen::Vector3d>> paths;
   for (std::size_t k = first; k < motions.size(); ++k) {
     const PlannedMotion& m = motions[k];

@@ -342,7 +342,16 @@ std::shared_ptr<const SimScene> SimScene::Build(const Scenario& sc, SceneGeoms g
   robot_mount->InsertEndChild(ur10_copy);
   XMLElement* flange = FindBody(robot_mount, "flange");
   if (!flange) throw InputError(ur10_path.string() + ": no body named 'flange'");
-  flange->InsertEndChild(TopBody(rg2->RootElement(), "rg2_base", rg2_path)->DeepClone(&doc));
+  XMLElement* rg2_base = TopBody(rg2->RootElement(), "rg2_base", rg2_path)->DeepClone(&doc)->ToElement();
+  flange->InsertEndChild(rg2_base);
+  // A tool extension: a tube from the flange along its z, the RG2 at its end (pipeline/robot/cell.h).
+  if (const ToolExtensionConfig& ext = cc.gripper.extension; ext.length > 0) {
+    Add(flange, "geom",
+        {{"name", "tool_extension"}, {"type", "cylinder"}, {"fromto", "0 0 0 0 0 " + Num(ext.length)},
+         {"size", Num(ext.radius)}, {"mass", Num(ext.mass)}, {"rgba", "0.55 0.56 0.58 1"},
+         {"contype", std::to_string(kRobotContype)}, {"conaffinity", std::to_string(kRobotConaffinity)}});
+    rg2_base->SetAttribute("pos", ("0 0 " + Num(ext.length)).c_str());
+  }
 
   // Wrist camera: a Kinect-sized housing beside the gripper; the MuJoCo camera looks
   // along its -z, so the optical frame C (z forward, y down) is rotated by diag(1, -1, -1).

@@ -35,8 +35,7 @@ int CountHits(const Eigen::Isometry3d& X_BT, double opening, const std::vector<E
   const float y_out = static_cast<float>(opening / 2 + g.finger_thickness) + cl;
   const float z_lo = static_cast<float>(-g.finger_depth / 2 - p.approach_travel);
   const float z_hi = static_cast<float>(g.finger_depth / 2) + cl;
-  const float gap = static_cast<float>(g.TcpDepth(std::clamp(opening, 0.0, kRg2MaxOpening)) -
-                                       kRg2HousingDepth);
+  const float gap = static_cast<float>(g.TcpDepth(std::clamp(opening, 0.0, kRg2MaxOpening)) - g.HousingDepth());
   const float hx = static_cast<float>(p.hand_half_x) + cl, hy = static_cast<float>(p.hand_half_y) + cl;
   const float hz_hi = -gap + cl, hz_lo = -gap - static_cast<float>(p.hand_check_depth);
   int hits = 0;

@@ -67,7 +67,8 @@ PickCell MakePickCell(const CellConfig& c, const std::string& where_observe) {
   cell.X_WB = c.robot.base.ToIsometry();
   const Eigen::Isometry3d X_BW = cell.X_WB.inverse();
   cell.X_FC = c.camera.mount.ToIsometry();
-  cell.robot = RobotCollisionModel::Ur10Rg2(cell.X_FC, c.camera.housing.size / 2, c.camera.housing.centre);
+  cell.robot = RobotCollisionModel::Ur10Rg2(cell.X_FC, c.camera.housing.size / 2, c.camera.housing.centre,
+                                            c.gripper.extension.length, c.gripper.extension.radius);
   cell.robot.dh = c.robot.dh;
   cell.gripper = c.gripper.Spec();
   cell.safety = c.safety;

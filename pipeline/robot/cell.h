@@ -146,10 +146,27 @@ struct CameraConfig {
 };
 
 // What the cell knows about its gripper (an OnRobot RG2 by default).
+// A rigid tube between the UR10's tool flange and the RG2 (a tool extension), so that the
+// wrist and its camera stay outside a bin while the fingers reach its floor. Length 0: none.
+struct ToolExtensionConfig {
+  double length = 0.0;     // m, flange to the RG2's mounting face
+  double radius = 0.0315;  // m, the tube's (63 mm across, the UR10 flange's diameter *unverified*)
+  double mass = 0.0;       // kg
+
+  PB_CONFIG_STRUCT;
+  template <class V>
+  void Fields(V& v) {
+    v("length", length, Between(0.0, 0.3));
+    v("radius", radius, Between(0.01, 0.06));
+    v("mass", mass, Between(0.0, 2.0));
+  }
+};
+
 struct GripperConfig {
   double max_opening = kRg2MaxOpening;  // m, between the pad faces
   double min_force = kRg2MinForce;      // N per pad
   double max_force = kRg2MaxForce;      // N per pad
+  ToolExtensionConfig extension;
 
   PB_CONFIG_STRUCT;
   template <class V>
@@ -157,6 +174,7 @@ struct GripperConfig {
     v("max_opening", max_opening, Between(0.01, kRg2MaxOpening));
     v("min_force", min_force, Between(0.0, kRg2MaxForce));
     v("max_force", max_force, Between(0.0, kRg2MaxForce));
+    v("extension", extension);
   }
   void Validate(const ConfigCheck& c) const {
     c.Require(min_force <= max_force, "min_force", "must not exceed max_force");
@@ -166,6 +184,7 @@ struct GripperConfig {
     g.max_opening = max_opening;
     g.min_force = min_force;
     g.max_force = max_force;
+    g.mount_offset = extension.length;
     return g;
   }
 };

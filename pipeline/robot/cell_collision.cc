@@ -474,9 +474,14 @@ Isometry3d MountPoseFromAngle(RobotPartMount mount, double theta) {
 }  // namespace
 
 RobotCollisionModel RobotCollisionModel::Ur10Rg2(const Isometry3d& X_FC, const Eigen::Vector3d& housing_half,
-                                                 const Eigen::Vector3d& housing_centre) {
+                                                 const Eigen::Vector3d& housing_centre, double extension_length,
+                                                 double extension_radius) {
   PB_CHECK(IsRigid(X_FC), "X_FC is not a finite rigid transform:\n" << X_FC.matrix());
+  PB_CHECK(std::isfinite(extension_length) && extension_length >= 0 && std::isfinite(extension_radius) &&
+               extension_radius > 0,
+           "tool extension of length " << extension_length << " m, radius " << extension_radius << " m");
   RobotCollisionModel m;
+  m.gripper_offset = extension_length;
   // Arm geoms as written in models/ur10.xml (fromto in MuJoCo body i), moved to DH frame i.
   auto axial = [&](CollisionShape shape, const char* name, int body, const Vector3d& from,
                    const Vector3d& to, double r) {
@@ -523,10 +528,21 @@ RobotCollisionModel RobotCollisionModel::Ur10Rg2(const Isometry3d& X_FC, const E
   cyl("wrist_2_col_j6", 5, {0, -0.055, 0.1157}, {0, 0.055, 0.1157}, 0.047);
   cyl("wrist_3_col", 6, {0, 0, 0.055}, {0, 0, 0.0922}, 0.047);
 
-  // RG2 (models/rg2.xml): rg2_base is the flange frame F = DH frame 6.
+  // The tool extension (sim/scene.cc): a cylinder from the flange along its z.
+  const double e = extension_length;
+  if (e > 0) {
+    RobotPart p;
+    p.name = "tool_extension";
+    p.mount = RobotPartMount::kDhFrame;
+    p.dh_frame = 6;
+    p.geometry.shape = CollisionShape::kCylinder;
+    p.geometry.p0 = Vector3d::Zero(), p.geometry.p1 = Vector3d(0, 0, e), p.geometry.radius = extension_radius;
+    m.parts.push_back(p);
+  }
+  // RG2 (models/rg2.xml): rg2_base is the flange frame F = DH frame 6, moved e along its z.
   using M = RobotPartMount;
-  box("rg2_housing_col", M::kDhFrame, at(0, 0, 0.07), {0.025, 0.04, 0.058});
-  box("rg2_fork_col", M::kDhFrame, at(0, 0, 0.133), {0.018, 0.044, 0.007});
+  box("rg2_housing_col", M::kDhFrame, at(0, 0, e + 0.07), {0.025, 0.04, 0.058});
+  box("rg2_fork_col", M::kDhFrame, at(0, 0, e + 0.133), {0.018, 0.044, 0.007});
   // Finger links (half thickness 0.004 along y, half width 0.011 along x) centred on the link.
   const Vector3d link_half(0.011, 0.004, kRg2LinkLength / 2);
   box("rg2_left_link_col", M::kLeftFinger, at(0, 0, kRg2LinkLength / 2), link_half);
@@ -561,7 +577,7 @@ std::vector<CollisionPrimitive> RobotCollisionModel::PlaceParts(const Ur10Joints
   std::array<Isometry3d, 5> X_BM;  // indexed by RobotPartMount
   for (RobotPartMount mt : {RobotPartMount::kLeftFinger, RobotPartMount::kRightFinger,
                             RobotPartMount::kLeftFingertip, RobotPartMount::kRightFingertip})
-    X_BM[static_cast<int>(mt)] = X_BF * MountPoseFromAngle(mt, theta);
+    X_BM[static_cast<int>(mt)] = X_BF * Eigen::Translation3d(0, 0, gripper_offset) * MountPoseFromAngle(mt, theta);
   std::vector<CollisionPrimitive> out;
   out.reserve(parts.size());
   for (const RobotPart& p : parts) {

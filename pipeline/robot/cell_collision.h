@@ -88,9 +88,14 @@ struct RobotCollisionModel {
   // the link tubes), mirrored exactly; a capsule in place of a cylinder would reach r past
   // each end. The fixed base geom ur10_base_col is left out: it cannot move and rests 1 mm
   // above the pedestal by construction.
+  // With a tool extension (extension_length > 0: the cell's gripper.extension), a cylinder
+  // tool_extension of that length and radius on the flange and the RG2 moved along z by it.
   static RobotCollisionModel Ur10Rg2(const Eigen::Isometry3d& X_FC,
                                      const Eigen::Vector3d& housing_half = {0.1395, 0.019, 0.032},
-                                     const Eigen::Vector3d& housing_centre = {0.0, 0.0, -0.034});
+                                     const Eigen::Vector3d& housing_centre = {0.0, 0.0, -0.034},
+                                     double extension_length = 0.0, double extension_radius = 0.0315);
+  // m along the flange's z from the flange to the RG2's mounting face.
+  double gripper_offset = 0.0;
 
   // Index of the part with this name, -1 when absent.
   int PartIndex(const std::string& name) const;

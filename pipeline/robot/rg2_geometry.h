@@ -50,8 +50,13 @@ struct GripperSpec {
   double finger_depth = kRg2PadHeight;       // m, w: pad extent along the approach axis
   double finger_thickness = kRg2FingerThickness;  // m, h: finger from the pad face outward
   double min_force = kRg2MinForce, max_force = kRg2MaxForce;  // N
+  // m along z from the flange to the RG2's own mounting face: the length of a tool extension
+  // between them (0: the RG2 on the flange). Every RG2 figure above is from that face.
+  double mount_offset = 0;
   // Distance along z from the flange to the pad centres (the TCP) at this opening.
-  double TcpDepth(double opening_m) const { return Rg2TcpDepth(opening_m); }
+  double TcpDepth(double opening_m) const { return mount_offset + Rg2TcpDepth(opening_m); }
+  // Distance along z from the flange to the bottom of the RG2's housing.
+  double HousingDepth() const { return mount_offset + kRg2HousingDepth; }
 };
 
 }  // namespace pb

@@ -12,6 +12,7 @@
 
 #include "pipeline/robot/cell_collision.h"
 #include "pipeline/robot/rg2_geometry.h"
+#include "pipeline/robot/ur10_kinematics.h"
 #include "pipeline/pick/cell_file.h"
 #include "sim/cell_geometry.h"
 #include "sim/scene.h"
@@ -33,12 +34,16 @@ struct Fixture {
   int robot_root = -1;
 };
 
-Fixture Make() {
+// The default scenario, with a tool extension of that length between flange and RG2 when > 0.
+Fixture Make(double extension = 0) {
   Fixture f;
-  f.scene = SimScene::Build(LoadScenario(testing::RepoPath("scenarios/default.yaml")));
+  Scenario sc = LoadScenario(testing::RepoPath("scenarios/default.yaml"));
+  sc.cell.gripper.extension.length = extension;
+  sc.cell.gripper.extension.mass = extension > 0 ? 0.3 : 0.0;
+  f.scene = SimScene::Build(sc);
   f.state = std::make_unique<SimState>(f.scene);
   f.cell = CellGeometryFromScene(*f.scene);
-  f.robot = RobotCollisionModel::Ur10Rg2(f.scene->X_FC());
+  f.robot = RobotCollisionModel::Ur10Rg2(f.scene->X_FC(), {0.1395, 0.019, 0.032}, {0.0, 0.0, -0.034}, extension);
   f.robot_root = f.scene->model()->body_rootid[mj_name2id(f.scene->model(), mjOBJ_BODY, "ur10_base")];
   return f;
 }
@@ -84,8 +89,9 @@ TEST(CellCollisionAgreement, CellGeometryIsTheRackPedestalAndFloor) {
   }
 }
 
-TEST(CellCollisionAgreement, RobotPrimitivesCoincideWithMujocoGeoms) {
-  Fixture f = Make();
+// Every robot collision geom of the scene has its primitive in f.robot, in the same place at
+// 300 random configurations and openings.
+void ExpectPrimitivesCoincideWithMujocoGeoms(Fixture& f) {
   const mjModel* m = f.scene->model();
   // Every robot collision geom but the fixed base has a counterpart.
   for (int g = 0; g < m->ngeom; ++g) {
@@ -138,6 +144,36 @@ TEST(CellCollisionAgreement, RobotPrimitivesCoincideWithMujocoGeoms) {
   EXPECT_LT(worst_rot, 1e-6);
   std::printf("robot model vs MuJoCo geoms, 300 configurations: worst position %.2e m, "
               "worst rotation %.2e\n", worst_pos, worst_rot);
+}
+
+TEST(CellCollisionAgreement, RobotPrimitivesCoincideWithMujocoGeoms) {
+  Fixture f = Make();
+  EXPECT_LT(f.robot.PartIndex("tool_extension"), 0);
+  ExpectPrimitivesCoincideWithMujocoGeoms(f);
+}
+
+// The cell's gripper.extension: a 15 cm tube on the flange, the RG2 at its end, in the scene
+// and in the check alike; the pads (the TCP) 15 cm further from the flange.
+TEST(CellCollisionAgreement, AToolExtensionMovesTheRg2InBothModels) {
+  Fixture f = Make(0.15);
+  ASSERT_GE(f.robot.PartIndex("tool_extension"), 0);
+  ASSERT_GE(mj_name2id(f.scene->model(), mjOBJ_GEOM, "tool_extension"), 0);
+  ExpectPrimitivesCoincideWithMujocoGeoms(f);
+  const double opening = 0.06;
+  Pose(f, f.scene->observe_q(), opening);
+  const mjModel* m = f.scene->model();
+  const mjData* d = f.state->data();
+  const Eigen::Isometry3d X_BF = Ur10Fk(f.scene->observe_q());
+  Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+  for (const char* site : {"rg2_left_pad", "rg2_right_pad"}) {
+    const int s = mj_name2id(m, mjOBJ_SITE, site);
+    ASSERT_GE(s, 0) << site;
+    mid += 0.5 * (f.scene->X_WB().inverse() * Eigen::Vector3d(d->site_xpos[3 * s], d->site_xpos[3 * s + 1], d->site_xpos[3 * s + 2]));
+  }
+  const Eigen::Vector3d mid_F = X_BF.inverse() * mid;
+  EXPECT_NEAR(mid_F.z(), f.scene->cell().gripper.TcpDepth(opening), 1e-6);
+  EXPECT_NEAR(f.scene->cell().gripper.TcpDepth(opening), 0.15 + Rg2TcpDepth(opening), 1e-12);
+  EXPECT_NEAR(mid_F.head<2>().norm(), 0, 1e-6);
 }
 
 // MuJoCo's contacts between robot geoms and cell geoms against the check (margin 0):
