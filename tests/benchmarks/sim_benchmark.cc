@@ -74,6 +74,17 @@ void BM_RenderStripTile(benchmark::State& st) {
 }
 BENCHMARK(BM_RenderStripTile)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
+// Making a renderer for a scene (once per scene and worker): the OSMesa context, MuJoCo's
+// rendering context (textures, meshes, the shadow map) and the buffers.
+void BM_RendererConstruct(benchmark::State& st) {
+  Clutter& c = SettledClutter();
+  for (auto _ : st) {
+    Renderer renderer(*c.scene);
+    benchmark::DoNotOptimize(&renderer);
+  }
+}
+BENCHMARK(BM_RendererConstruct)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
 // The segmentation pass alone (the target choice's instance mask), 640 x 480.
 void BM_RenderInstanceMask(benchmark::State& st) {
   Clutter& c = SettledClutter();
