@@ -101,6 +101,9 @@ PlanResult GmmHandlesPlanner::Plan(const RgbdFrame& frame, const std::string& ta
 
   // 4. Primitive shape.
   debug_.fit = FitPrimitive(debug_.target_segments.segments, frame, config_.primitive);
+  // A sphere's radius and centre from the target pixels' outline (primitive_shape.h): the
+  // cap's noisy points fix them poorly.
+  if (model) SphereFromOutline(debug_.gmm.mask, frame, config_.primitive, debug_.fit);
   stage("shape");
   out.detected_shape = debug_.fit.shape;
   if (!debug_.fit.ok()) {

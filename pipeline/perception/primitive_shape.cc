@@ -178,6 +178,55 @@ SegmentRole ClassifySegment(const SurfaceSegment& s, const PrimitiveParams& p) {
   return SegmentRole::kCurved;
 }
 
+bool SphereFromOutline(const cv::Mat& mask, const RgbdFrame& frame, const PrimitiveParams& p, PrimitiveFit& fit) {
+  if (fit.shape != Shape::kSphere || mask.empty() || mask.type() != CV_8UC1 || mask.size() != frame.depth.size())
+    return false;
+  const CameraIntrinsics& K = frame.intrinsics;
+  const Eigen::Vector3d c0 = frame.X_BC.inverse() * fit.pose.translation();
+  const double near = 2.0 * fit.radius;
+  std::vector<Eigen::Vector3d> pts;
+  int u0 = K.width, v0 = K.height, u1 = -1, v1 = -1;
+  for (int v = 0; v < mask.rows; ++v) {
+    const uchar* m = mask.ptr<uchar>(v);
+    const float* z = frame.depth.ptr<float>(v);
+    for (int u = 0; u < mask.cols; ++u) {
+      if (!m[u] || !std::isfinite(z[u]) || !(z[u] > 0)) continue;
+      const Eigen::Vector3d q = K.Backproject(u, v, z[u]);
+      if ((q - c0).norm() > near) continue;
+      pts.push_back(q);
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+  }
+  if (pts.size() < 20) return false;
+  const int w = u1 - u0 + 1, h = v1 - v0 + 1;
+  if (w < 4 || h < 4 || u0 <= 0 || v0 <= 0 || u1 >= K.width - 1 || v1 >= K.height - 1) return false;
+  if (std::abs(w - h) > 0.12 * std::max(w, h)) return false;
+  auto ray = [&](double u, double v) { return Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized(); };
+  auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); };
+  // The outline lies between the outermost pixels' centres and half a pixel beyond them.
+  const double uc = 0.5 * (u0 + u1), vc = 0.5 * (v0 + v1);
+  const Eigen::Vector3d rho = ray(uc, vc);
+  const double alpha = 0.25 * (angle(rho, ray(u0 - 0.5, vc)) + angle(rho, ray(u1 + 0.5, vc)) +
+                               angle(rho, ray(uc, v0 - 0.5)) + angle(rho, ray(uc, v1 + 0.5)));
+  const double s2 = std::sin(alpha) * std::sin(alpha);
+  std::vector<double> d;
+  for (const Eigen::Vector3d& q : pts) {
+    const double n = q.norm();
+    const double beta = angle(rho, q / n);
+    if (beta >= 0.8 * alpha) continue;
+    const double sb = std::sin(beta);
+    d.push_back(n / (std::cos(beta) - std::sqrt(s2 - sb * sb)));
+  }
+  if (d.size() < 20) return false;
+  const double dist = Median(d), r = dist * std::sin(alpha);
+  if (!std::isfinite(r) || r < p.min_radius || r > p.max_radius) return false;
+  fit.radius = r;
+  fit.extent = Eigen::Vector3d::Constant(2 * r);
+  fit.pose.translation() = frame.X_BC * (dist * rho);
+  fit.reason += "; radius " + Mm(r) + " from the outline's angle (" + std::to_string(w) + " x " + std::to_string(h) + " px)";
+  return true;
+}
+
 PrimitiveFit FitPrimitive(const std::vector<SurfaceSegment>& segs, const RgbdFrame& frame,
                           const PrimitiveParams& p) {
   ValidateParams(p);

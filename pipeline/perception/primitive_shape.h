@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,18 @@ PrimitiveFit FitPrimitive(const std::vector<SurfaceSegment>& segments, const Rgb
                           const PrimitiveParams& params = {});
 
 SegmentRole ClassifySegment(const SurfaceSegment& segment, const PrimitiveParams& params = {});
+
+// A sphere from its outline: the pixels `mask` (CV_8UC1, non-zero) marks on `frame` whose
+// depth puts them within 2 fit.radius of fit's centre (the sphere's own pixels, whatever
+// else the mask holds) bound a box; a sphere's outline subtends a cone of half-angle alpha
+// about the ray rho through that box's centre, sin alpha = r / d (d the camera-to-centre
+// distance), so each of those points p at angle beta < 0.8 alpha from rho gives
+// d = |p| / (cos beta - sqrt(sin^2 alpha - sin^2 beta)). The fit's radius and centre become
+// d sin alpha and d rho for the median d. Unchanged (false) unless fit is a sphere, the box
+// is off the image border and square within 12 % (not cut by a neighbour, a shadow or the
+// frame), at least 20 points fall in the cone and the radius is within the params' limits.
+bool SphereFromOutline(const cv::Mat& mask, const RgbdFrame& frame, const PrimitiveParams& params,
+                       PrimitiveFit& fit);
 
 void ValidateParams(const PrimitiveParams& params);
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "pipeline/core/check.h"
 #include "pipeline/perception/depth_curvature.h"
@@ -67,6 +68,41 @@ TEST(PerceptionGeometryShapes, Sphere) {
     ASSERT_EQ(r.fit.shape, Shape::kSphere) << r.fit.reason;
     EXPECT_NEAR(r.fit.radius, rad, 0.15 * rad) << r.fit.reason;
     EXPECT_LT((r.fit.pose.translation() - c).norm(), 0.2 * rad) << r.fit.reason;
+  }
+}
+
+// The outline's angle gives a sphere's radius where the noisy cap's points give it poorly:
+// from a fit whose radius is 20 % short (as the points' fit under Kinect noise), the mask's
+// outline and the points' distances give it back to a few percent, and the centre with it.
+TEST(PerceptionGeometryShapes, SphereRadiusAndCentreFromTheOutline) {
+  for (double rad : {0.025, 0.035, 0.045}) {
+    SCOPED_TRACE(rad);
+    const Eigen::Vector3d c(0.0, 0.0, rad);
+    const RgbdFrame f = RenderBin({SynthSphere(c, rad)}, c, 15);
+    const GeometryRun r = RunGeometry(f);
+    ASSERT_EQ(r.fit.shape, Shape::kSphere) << r.fit.reason;
+    PrimitiveFit fit = r.fit;
+    fit.radius *= 0.8;
+    fit.pose.translation() += Eigen::Vector3d(0, 0, 0.2 * rad);
+    const cv::Mat mask = InstanceMask(f, 1);
+    ASSERT_TRUE(SphereFromOutline(mask, f, PrimitiveParams{}, fit)) << fit.reason;
+    EXPECT_NEAR(fit.radius, rad, 0.04 * rad) << fit.reason;
+    EXPECT_NEAR(fit.extent.x(), 2 * fit.radius, 1e-12);
+    EXPECT_LT((fit.pose.translation() - c).norm(), 0.08 * rad) << fit.reason;
+    EXPECT_NE(fit.reason.find("from the outline"), std::string::npos);
+
+    // An outline cut by a neighbour (the left half of the mask gone) says nothing: unchanged.
+    cv::Mat cut = mask.clone();
+    const cv::Rect b = cv::boundingRect(mask);
+    cut(cv::Rect(b.x, b.y, b.width / 2, b.height)).setTo(0);
+    PrimitiveFit kept = r.fit;
+    EXPECT_FALSE(SphereFromOutline(cut, f, PrimitiveParams{}, kept));
+    EXPECT_EQ(kept.radius, r.fit.radius);
+    // Not a sphere, or no mask: unchanged.
+    PrimitiveFit box = r.fit;
+    box.shape = Shape::kBox;
+    EXPECT_FALSE(SphereFromOutline(mask, f, PrimitiveParams{}, box));
+    EXPECT_FALSE(SphereFromOutline(cv::Mat(), f, PrimitiveParams{}, kept));
   }
 }
 
