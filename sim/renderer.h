@@ -1,6 +1,8 @@
 // Off-screen RGB-D rendering of a SimState through OSMesa: colour, metric depth (converted
 // exactly from the non-linear depth buffer), the per-pixel object-instance mask, the
 // intrinsics and the camera pose in the robot base frame. No window or display is needed.
+// It draws the scene's visual model (every geom, seen-only ones included) at the body poses of
+// the state, which steps the physics model (sim/scene.h, "Two models" in sim/README.md).
 //
 // One Renderer owns one OSMesa context and one mjrContext; use one per worker thread. The
 // context is made current on the calling thread at every Render call.
