@@ -47,31 +47,25 @@ void BM_RenderRgbDepthMask(benchmark::State& st) {
 // CPU time leaves out. On a loaded machine this, not the wall time, is the figure to compare.
 BENCHMARK(BM_RenderRgbDepthMask)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
-// The colour pass alone (lights and the key light's shadow), 640 x 480, without depth or mask.
-void BM_RenderColour(benchmark::State& st) {
+// Colour only from camera `camera` at width x height, of the settled pile.
+void RenderColourOf(benchmark::State& st, int camera, int width, int height) {
   Clutter& c = SettledClutter();
   Renderer renderer(*c.scene);
   std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
   const auto lights = VaryLights(c.scene->scenario(), rng);
   for (auto _ : st) {
-    cv::Mat rgb = renderer.RenderColour(*c.state, c.scene->wrist_camera_id(), lights, 640, 480);
+    cv::Mat rgb = renderer.RenderColour(*c.state, camera, lights, width, height);
     benchmark::DoNotOptimize(rgb.data);
   }
 }
+
+// The colour pass alone (lights and the key light's shadow), 640 x 480, without depth or mask.
+void BM_RenderColour(benchmark::State& st) { RenderColourOf(st, SettledClutter().scene->wrist_camera_id(), 640, 480); }
 BENCHMARK(BM_RenderColour)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 // One tile of a trial's grasp strip: colour only, 320 x 240, from the recording camera (the
 // trial recorder renders four and the frame after the lift at full size).
-void BM_RenderStripTile(benchmark::State& st) {
-  Clutter& c = SettledClutter();
-  Renderer renderer(*c.scene);
-  std::mt19937_64 rng = DeriveRng(1, RngStream::kLights);
-  const auto lights = VaryLights(c.scene->scenario(), rng);
-  for (auto _ : st) {
-    cv::Mat rgb = renderer.RenderColour(*c.state, c.scene->record_camera_id(), lights, 320, 240);
-    benchmark::DoNotOptimize(rgb.data);
-  }
-}
+void BM_RenderStripTile(benchmark::State& st) { RenderColourOf(st, SettledClutter().scene->record_camera_id(), 320, 240); }
 BENCHMARK(BM_RenderStripTile)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 // Making a renderer for a scene (once per scene and worker): the OSMesa context, MuJoCo's

@@ -12,16 +12,19 @@
 #include "sim/renderer.h"
 #include "sim/scene.h"
 #include "sim/sim_state.h"
+#include "tests/sim/sim_test_util.h"
 #include "tests/test_data.h"
 
 namespace pb {
 namespace {
 
+using testing::DriveArmAndGripper;
+using testing::SameBits;
+
 Scenario ScenarioOf(const std::string& name) {
   return LoadScenario(testing::RepoPath("scenarios/" + name + ".yaml"));
 }
 
-bool SameBits(const mjtNum* a, const mjtNum* b, int n) { return std::memcmp(a, b, sizeof(mjtNum) * n) == 0; }
 
 bool SameMat(const cv::Mat& a, const cv::Mat& b) {
   if (a.size() != b.size() || a.type() != b.type()) return false;
@@ -30,15 +33,6 @@ bool SameMat(const cv::Mat& a, const cv::Mat& b) {
   return true;
 }
 
-// Moves the arm down and closes the gripper, as a pick would.
-void Drive(SimState& s, int n) {
-  Ur10Joints q = s.scene().observe_q();
-  q[1] += 0.2;
-  q[2] -= 0.3;
-  s.SetArmTarget(q);
-  s.gripper().Command(0.0, 20.0);
-  s.Step(n);
-}
 
 TEST(SceneModels, ThePhysicsModelLacksExactlyTheSeenOnlyGeoms) {
   for (const char* name : {"clutter", "household"}) {
@@ -83,8 +77,8 @@ TEST(SceneModels, TheSplitSceneSimulatesBitForBitAsTheWholeOne) {
   const int nq = split->model()->nq, nv = split->model()->nv;
   EXPECT_TRUE(SameBits(a.data()->qpos, b.data()->qpos, nq));
   EXPECT_EQ(a.time(), b.time());
-  Drive(a, 600);
-  Drive(b, 600);
+  DriveArmAndGripper(a, 600);
+  DriveArmAndGripper(b, 600);
   EXPECT_TRUE(SameBits(a.data()->qpos, b.data()->qpos, nq));
   EXPECT_TRUE(SameBits(a.data()->qvel, b.data()->qvel, nv));
   EXPECT_EQ(a.data()->ncon, b.data()->ncon);
@@ -99,8 +93,8 @@ TEST(SceneModels, TheSplitScenesFramesAreTheWholeOnesToThePixel) {
   SimState a(split), b(whole);
   PlaceAndSettle(a, 8);
   PlaceAndSettle(b, 8);
-  Drive(a, 300);  // the arm part-way through a motion: bodies off their rest poses
-  Drive(b, 300);
+  DriveArmAndGripper(a, 300);  // the arm part-way through a motion: bodies off their rest poses
+  DriveArmAndGripper(b, 300);
   Renderer ra(*split), rb(*whole);
   std::mt19937_64 rng(3);
   const auto lights = VaryLights(sc, rng);

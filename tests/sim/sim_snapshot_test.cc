@@ -10,26 +10,19 @@
 #include "sim/scene.h"
 #include "sim/sim_backend.h"
 #include "sim/sim_state.h"
+#include "tests/sim/sim_test_util.h"
 #include "tests/test_data.h"
 
 namespace pb {
 namespace {
 
+using testing::DriveArmAndGripper;
+using testing::SameBits;
+
 std::shared_ptr<const SimScene> SceneOf(const std::string& name) {
   return SimScene::Build(LoadScenario(testing::RepoPath("scenarios/" + name + ".yaml")));
 }
 
-// Moves the arm and closes the gripper for n steps, as a pick would.
-void Drive(SimState& s, int n) {
-  Ur10Joints q = s.scene().observe_q();
-  q[1] += 0.2;
-  q[2] -= 0.3;
-  s.SetArmTarget(q);
-  s.gripper().Command(0.0, 20.0);
-  s.Step(n);
-}
-
-bool SameBits(const mjtNum* a, const mjtNum* b, int n) { return std::memcmp(a, b, sizeof(mjtNum) * n) == 0; }
 
 TEST(SimSnapshot, ARestoredStateStepsBitForBitAsTheSettledOne) {
   auto scene = SceneOf("clutter");
@@ -39,11 +32,11 @@ TEST(SimSnapshot, ARestoredStateStepsBitForBitAsTheSettledOne) {
   const SimSnapshot snapshot(settled);
   // A second state, first used for something else, then restored.
   SimState restored(scene);
-  Drive(restored, 50);
+  DriveArmAndGripper(restored, 50);
   restored.Restore(snapshot);
   EXPECT_TRUE(SameBits(settled.data()->qpos, restored.data()->qpos, m->nq));
-  Drive(settled, 400);
-  Drive(restored, 400);
+  DriveArmAndGripper(settled, 400);
+  DriveArmAndGripper(restored, 400);
   EXPECT_TRUE(SameBits(settled.data()->qpos, restored.data()->qpos, m->nq));
   EXPECT_TRUE(SameBits(settled.data()->qvel, restored.data()->qvel, m->nv));
   EXPECT_EQ(settled.time(), restored.time());
